@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.25)
+project(umf VERSION 0.1.0 LANGUAGES CXX C)
+
+# Release by default: the generator trains on CPU and every benchmark assumes optimised code.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(UMF_WERROR "Treat warnings as errors" OFF)
+add_compile_options(-Wall -Wextra)
+if(UMF_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# Shared test data lives beside the repository (../shared/data); tests skip with a message when it is absent.
+set(UMF_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared docs/ and data/")
+get_filename_component(UMF_SHARED_DIR "${UMF_SHARED_DIR}" ABSOLUTE)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(motion)
+add_subdirectory(bench)
+add_subdirectory(cli)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,21 @@
+// Whole-file reads and atomic writes.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace umf {
+
+// Reads a whole file; throws Error("<path>: cannot open ...") when it cannot.
+std::vector<uint8_t> read_file_bytes(const std::filesystem::path& path);
+std::string read_file_text(const std::filesystem::path& path);
+
+// Writes a file atomically: the bytes go to a temporary file in the same folder, which is then
+// renamed over `path`. On any failure the temporary is removed and `path` is left untouched.
+void write_file_atomic(const std::filesystem::path& path, std::span<const uint8_t> bytes);
+void write_file_atomic(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace umf

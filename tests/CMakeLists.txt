@@ -1,0 +1,23 @@
+include(GoogleTest)
+
+# One test binary per module: tests/<module>/*_test.cpp.
+function(umf_add_module_tests module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(umf_${module}_tests ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/common/test_paths.cpp)
+  target_include_directories(umf_${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+  target_link_libraries(umf_${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(umf_${module}_tests PRIVATE
+    UMF_SHARED_DIR="${UMF_SHARED_DIR}"
+    UMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    UMF_CLI_PATH="$<TARGET_FILE:umf>")
+  if(module STREQUAL "cli")
+    add_dependencies(umf_${module}_tests umf)  # these tests run the built binary
+  endif()
+  gtest_discover_tests(umf_${module}_tests DISCOVERY_TIMEOUT 60)
+endfunction()
+
+umf_add_module_tests(motion umf::motion)
+umf_add_module_tests(cli umf::motion)
