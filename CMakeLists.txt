@@ -26,8 +26,10 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED)
 
 add_subdirectory(motion)
+add_subdirectory(generator)
 add_subdirectory(bench)
 add_subdirectory(cli)
 

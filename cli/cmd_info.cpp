@@ -17,9 +17,7 @@ struct InfoOptions {
 nlohmann::json scene_summary(const Scene& scene) {
   nlohmann::json people = nlohmann::json::array();
   for (const Motion& m : scene.people) {
-    float lowest = m.p_W[2];
-    for (size_t i = 2; i < m.p_W.size(); i += 3) lowest = std::min(lowest, m.p_W[i]);
-    people.push_back({{"height_m", motion_height_m(m)}, {"lowest_z_m", lowest}});
+    people.push_back({{"height_m", motion_height_m(m)}, {"lowest_z_m", motion_lowest_z(m)}});
   }
   nlohmann::json arrays = nlohmann::json::array();
   for (const auto& [name, array] : scene.extra_arrays) arrays.push_back(name);
@@ -35,13 +33,26 @@ nlohmann::json scene_summary(const Scene& scene) {
           {"extra_arrays", arrays}};
 }
 
+// "bvh /path/01_01.bvh (profile cmu)": the kind, the file(s) and the skeleton when known.
+std::string describe_source(const nlohmann::json& source) {
+  auto text = [&source](const char* key) {
+    return source.contains(key) && source[key].is_string() ? source[key].get<std::string>() : "";
+  };
+  std::string out = text("kind").empty() ? "unknown" : text("kind");
+  if (!text("path").empty()) out += " " + text("path");
+  if (source.contains("paths") && source["paths"].is_array())
+    for (const auto& p : source["paths"])
+      if (p.is_string()) out += " " + p.get<std::string>();
+  if (!text("profile").empty()) out += " (profile " + text("profile") + ")";
+  return out;
+}
+
 void print_summary(const std::string& path, const nlohmann::json& s) {
   std::printf("%s\n", path.c_str());
   std::printf("  people    %d\n", s["people"].get<int>());
   std::printf("  frames    %lld at %g fps (%.2f s)\n", s["frames"].get<long long>(),
               s["fps"].get<double>(), s["duration_s"].get<double>());
-  const auto& source = s["source"];
-  std::printf("  source    %s\n", source.contains("kind") ? source["kind"].get<std::string>().c_str() : "unknown");
+  std::printf("  source    %s\n", describe_source(s["source"]).c_str());
   if (!s["model"].get<std::string>().empty())
     std::printf("  model     %s\n", s["model"].get<std::string>().c_str());
   if (!s["seed"].is_null()) std::printf("  seed      %llu\n", s["seed"].get<unsigned long long>());

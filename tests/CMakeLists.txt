@@ -20,4 +20,7 @@ function(umf_add_module_tests module)
 endfunction()
 
 umf_add_module_tests(motion umf::motion)
+if(TARGET umf_generator)
+  umf_add_module_tests(generator umf::generator)
+endif()
 umf_add_module_tests(cli umf::motion)

@@ -3,7 +3,12 @@
 //
 // Each SMPL joint is a point on the source skeleton: p = (1 - t) * p[a] + t * p[b] for two source
 // joints (or end sites) a and b, usually a joint and its child. A point between a joint and its
-// child lies on the joint's bone, so it moves rigidly with that bone.
+// child lies on the joint's bone, so it moves rigidly with that bone; but SMPL bones then join
+// points on different source bones (CMU's lower back and three neck bones have no SMPL
+// counterpart), so their lengths drift by up to ~4 cm over a clip. After resampling, the motion
+// is therefore put on one rigid skeleton fitted to it (motion_rigidify), as HumanML3D does with
+// its uniform skeleton: exporters, features and retargeting then see constant bone lengths, and a
+// BVH export re-imports to the same joints.
 //
 // Heights below are above the source root in the rest pose, in metres, to compare with the SMPL
 // targets (above the pelvis, from the HumanML3D skeleton): spine1 0.13, spine2 0.27, spine3 0.33,
@@ -59,6 +64,7 @@
 #include <limits>
 
 #include "umf/motion/bvh.h"
+#include "umf/motion/kinematics.h"
 #include "umf/motion/error.h"
 
 namespace umf {
@@ -259,13 +265,6 @@ Motion resample_to_world(const BvhClip& clip, const std::vector<Vector3d>& p_fil
   return motion;
 }
 
-// Shifts the motion so that its lowest joint over all frames is at z = 0.
-void ground_motion(Motion& motion) {
-  float min_z = std::numeric_limits<float>::infinity();
-  for (size_t i = 2; i < motion.p_W.size(); i += 3) min_z = std::min(min_z, motion.p_W[i]);
-  for (size_t i = 2; i < motion.p_W.size(); i += 3) motion.p_W[i] -= min_z;
-}
-
 }  // namespace
 
 std::string bvh_detect_profile(const BvhClip& clip) {
@@ -285,7 +284,9 @@ BvhImportResult bvh_import(const BvhClip& clip, const BvhImportOptions& options)
   const std::vector<Vector3d> p_file = map_frames(clip, resolve(clip, profile));
   result.motion =
       resample_to_world(clip, p_file, result.source_fps, options.fps, result.scale_m_per_unit);
-  if (options.ground) ground_motion(result.motion);
+  // One rigid skeleton: the joint maps let bone lengths drift by centimetres (see the top).
+  result.motion = motion_rigidify(result.motion);
+  if (options.ground) motion_shift_z(result.motion, -motion_lowest_z(result.motion));
   motion_validate(result.motion, clip.name);
   return result;
 }

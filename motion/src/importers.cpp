@@ -193,11 +193,9 @@ Scene import_bvh(const std::filesystem::path& path, const BvhImportOptions& opti
 
 double scene_ground(Scene& scene) {
   float lowest = std::numeric_limits<float>::infinity();
-  for (const Motion& m : scene.people)
-    for (size_t i = 2; i < m.p_W.size(); i += 3) lowest = std::min(lowest, m.p_W[i]);
+  for (const Motion& m : scene.people) lowest = std::min(lowest, motion_lowest_z(m));
   if (!std::isfinite(lowest)) return 0.0;
-  for (Motion& m : scene.people)
-    for (size_t i = 2; i < m.p_W.size(); i += 3) m.p_W[i] -= lowest;
+  for (Motion& m : scene.people) motion_shift_z(m, -lowest);
   return -static_cast<double>(lowest);
 }
 

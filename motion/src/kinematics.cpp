@@ -217,4 +217,16 @@ Quaterniond rotation_between(const Vector3d& a, const Vector3d& b) {
   return Quaterniond(Eigen::AngleAxisd(angle, axis.normalized()));
 }
 
+Motion motion_rigidify(const Motion& motion) {
+  const Skeleton skeleton = skeleton_fit(motion);
+  Motion rigid(motion.num_frames(), motion.fps);
+  std::array<Vector3d, kNumJoints> p;
+  for (int64_t t = 0; t < motion.num_frames(); ++t) {
+    for (int j = 0; j < kNumJoints; ++j) p[j] = motion.joint_d(t, j);
+    const std::array<Vector3d, kNumJoints> p_rigid = fk_frame(skeleton, ik_solve_frame(skeleton, p));
+    for (int j = 0; j < kNumJoints; ++j) rigid.joint(t, j) = p_rigid[j].cast<float>();
+  }
+  return rigid;
+}
+
 }  // namespace umf

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "umf/motion/error.h"
@@ -47,6 +48,16 @@ void scene_validate(const Scene& scene, const std::string& where) {
     if (scene.people[i].fps != scene.people[0].fps)
       fail(where, "person " + std::to_string(i) + " has a different fps from person 0");
   }
+}
+
+float motion_lowest_z(const Motion& motion) {
+  float lowest = std::numeric_limits<float>::infinity();
+  for (size_t i = 2; i < motion.p_W.size(); i += 3) lowest = std::min(lowest, motion.p_W[i]);
+  return lowest;
+}
+
+void motion_shift_z(Motion& motion, float dz) {
+  for (size_t i = 2; i < motion.p_W.size(); i += 3) motion.p_W[i] += dz;
 }
 
 double motion_height_m(const Motion& motion) {

@@ -247,7 +247,9 @@ TEST(CliTest, BadInputTable) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_THAT(r.err, HasSubstr(c.message));
     const std::string named = c.file.empty() ? "nope.npy" : (c.command.find("{in}") != std::string::npos ? c.file : "");
-    if (!named.empty()) EXPECT_THAT(r.err, HasSubstr(named));
+    if (!named.empty()) {
+      EXPECT_THAT(r.err, HasSubstr(named));
+    }
     EXPECT_FALSE(fs::exists(out));
     for (const auto& entry : fs::directory_iterator(case_dir))
       EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();

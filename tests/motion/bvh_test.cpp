@@ -590,23 +590,32 @@ TEST(BvhExportTest, HumanMl3dRoundTripsToAMillimetre) {
   RecordProperty("max_error_mm", std::to_string(err * 1e3));
 }
 
-// The CMU skeleton has more joints than SMPL (three neck bones, a lower back), so the SMPL points
-// chosen on it are not exactly rigid: the first export fits a rigid SMPL skeleton and moves the
-// joints by a few centimetres. From then on the motion is rigid and round trips to a millimetre.
-TEST(BvhExportTest, CmuRoundTripsToAMillimetreOnceRigid) {
+// The CMU skeleton has more joints than SMPL (three neck bones, a lower back); the import puts
+// the mapped points on one rigid SMPL skeleton, so the very first export round trips exactly.
+TEST(BvhExportTest, CmuRoundTripsToAMillimetre) {
   UMF_REQUIRE_FILE(test::kCmuBvh);
   const Motion m0 = bvh_to_motion(bvh_read(test::kCmuBvh), import_options(30));
   std::string profile;
   const Motion m1 = reimport(bvh_from_motion(m0), 30, &profile);
   EXPECT_EQ(profile, "smpl22");
-  const double first_err = max_joint_error_m(m0, m1);
-  EXPECT_LT(first_err, 0.05);
-  const Motion m2 = reimport(bvh_from_motion(m1), 30);
-  const double err = max_joint_error_m(m1, m2);
+  const double err = max_joint_error_m(m0, m1);
   EXPECT_LT(err, 1e-3);
-  RecordProperty("first_export_max_error_mm", std::to_string(first_err * 1e3));
   RecordProperty("max_error_mm", std::to_string(err * 1e3));
   expect_plausible_person(m1, "CMU after export");
+}
+
+TEST(BvhImportTest, ImportedBonesKeepOneLength) {
+  UMF_REQUIRE_FILE(test::kCmuBvh);
+  const Motion m = bvh_to_motion(bvh_read(test::kCmuBvh), import_options(30));
+  for (int j = 1; j < kNumJoints; ++j) {
+    double lo = 1e9, hi = 0;
+    for (int64_t t = 0; t < m.num_frames(); ++t) {
+      const double length = (m.joint_d(t, j) - m.joint_d(t, kParents[j])).norm();
+      lo = std::min(lo, length);
+      hi = std::max(hi, length);
+    }
+    EXPECT_LT(hi - lo, 1e-4) << kJointNames[j];
+  }
 }
 
 TEST(BvhExportTest, RejectsAnInvalidMotion) {

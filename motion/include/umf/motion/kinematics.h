@@ -47,6 +47,12 @@ Skeleton humanml3d_skeleton(bool zup, double scale = 1.0);
 // frames in the parent's frame), so that ik/fk reproduce rigid motion exactly.
 Skeleton skeleton_fit(const Motion& motion);
 
+// The motion on one rigid skeleton: skeleton_fit, then fk(ik(p)) frame by frame, so that every
+// bone keeps one length (as HumanML3D's uniform skeleton does). Joint maps from other skeletons
+// (BVH) place SMPL joints between source joints, which lets bone lengths drift by centimetres;
+// after this step exporters and the features see a consistent skeleton.
+Motion motion_rigidify(const Motion& motion);
+
 // Joint positions of a pose (22 x 3, same frame and units as the skeleton).
 std::array<Eigen::Vector3d, kNumJoints> fk_frame(const Skeleton& skeleton, const Pose& pose);
 

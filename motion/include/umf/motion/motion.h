@@ -67,6 +67,12 @@ struct Scene {
 // Checks a scene: 1..kMaxPeople persons, each valid, all of equal length and fps.
 void scene_validate(const Scene& scene, const std::string& where);
 
+// Lowest z over all joints and frames (metres); +inf for an empty motion.
+float motion_lowest_z(const Motion& motion);
+
+// Adds dz to every joint's z (metres).
+void motion_shift_z(Motion& motion, float dz);
+
 // Height of a person in metres: the 90th percentile over frames of the head joint's height above the lowest
 // foot joint (ankles and toe bases) of that frame.
 double motion_height_m(const Motion& motion);
