@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "python.h"
 #include "test_paths.h"
 #include "umf/motion/npy.h"
 #include "umf/motion/scene_io.h"
@@ -135,8 +136,7 @@ TEST(CliTest, ImportsTheCmuClipAndPrintsItsSummary) {
 }
 
 TEST(CliTest, NumpyOpensTheImportedScene) {
-  if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0)
-    GTEST_SKIP() << "/usr/bin/python3 with numpy not installed (scripts/setup installs it)";
+  UMF_REQUIRE_NUMPY();
   const auto dir = test::scratch_dir();
   const fs::path out = dir / "cmu.npz";
   ASSERT_EQ(run_umf("import bvh " + test::kCmuBvh.string() + " --out " + out.string(), dir).exit_code, 0);
@@ -150,10 +150,7 @@ TEST(CliTest, NumpyOpensTheImportedScene) {
       "meta = json.loads(d['meta.json'])\n"
       "assert meta['joint_names'][15] == 'head' and meta['source']['kind'] == 'bvh', meta\n"
       "print('ok', j.shape)\n";
-  write_bytes(dir / "check.py", script);
-  const std::string cmd = "/usr/bin/python3 " + (dir / "check.py").string() + " " + out.string() +
-                          " >" + (dir / "py.out").string() + " 2>&1";
-  EXPECT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "py.out");
+  EXPECT_EQ(test::run_python(dir, script, {out}), 0);
 }
 
 TEST(CliTest, ExportsBvhAndJsonThatReimport) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <limits>
 
+#include "python.h"
 #include "test_paths.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
@@ -95,20 +96,6 @@ std::string read_error(const std::vector<uint8_t>& bytes) {
   return "";
 }
 
-bool have_numpy() {
-  static const bool ok = std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") == 0;
-  return ok;
-}
-
-// Runs a Python script with arguments; returns its exit status.
-int run_python(const fs::path& dir, const std::string& code, const std::vector<fs::path>& args) {
-  const fs::path script = dir / "check.py";
-  std::ofstream(script) << code;
-  std::string command = "/usr/bin/python3 '" + script.string() + "'";
-  for (const auto& a : args) command += " '" + a.string() + "'";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 // ---- round trips ----
 
@@ -393,7 +380,7 @@ TEST(NpyFileTest, AtomicWriteReplacesAndReadsBack) {
 // ---- interop with numpy ----
 
 TEST(NpyNumpyTest, NumpyLoadsOurFilesByteIdentically) {
-  if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy not found";
+  UMF_REQUIRE_NUMPY();
   const fs::path dir = test::scratch_dir();
   npy_write(dir / "a.npy", make_array({2, 4, 22, 3}, DType::kFloat32, ramp(2 * 4 * 22 * 3)));
   npy_write(dir / "b.npy", make_array({}, DType::kFloat64, {0.1}));
@@ -419,11 +406,11 @@ for name, want in expected.items():
         buf = io.BytesIO(); np.save(buf, want)
         assert buf.getvalue() == open(path, 'rb').read(), name + ' bytes differ from np.save'
 )";
-  EXPECT_EQ(run_python(dir, code, {dir}), 0);
+  EXPECT_EQ(test::run_python(dir, code, {dir}), 0);
 }
 
 TEST(NpyNumpyTest, WeReadWhatNumpyWrites) {
-  if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy not found";
+  UMF_REQUIRE_NUMPY();
   const fs::path dir = test::scratch_dir();
   const std::string code = R"(
 import sys, numpy as np
@@ -439,7 +426,7 @@ np.save(f'{d}/big.npy', a.astype('>f4'))
 np.save(f'{d}/int.npy', np.arange(3))
 np.save(f'{d}/scalar.npy', np.float64(20.0))
 )";
-  ASSERT_EQ(run_python(dir, code, {dir}), 0);
+  ASSERT_EQ(test::run_python(dir, code, {dir}), 0);
   for (const char* name : {"v1.npy", "v2.npy", "v3.npy"}) {
     const NpyArray a = npy_read(dir / name);
     EXPECT_EQ(a.shape, (std::vector<int64_t>{2, 3, 4})) << name;

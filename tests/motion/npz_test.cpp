@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "python.h"
 #include "test_paths.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
@@ -208,19 +209,6 @@ NpyArray make_array(std::vector<int64_t> shape, DType dtype, std::vector<double>
   return a;
 }
 
-bool have_numpy() {
-  static const bool ok = std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") == 0;
-  return ok;
-}
-
-int run_python(const fs::path& dir, const std::string& code, const std::vector<fs::path>& args) {
-  const fs::path script = dir / "check.py";
-  std::ofstream(script) << code;
-  std::string command = "/usr/bin/python3 '" + script.string() + "'";
-  for (const auto& a : args) command += " '" + a.string() + "'";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 // ---- reading and writing zips ----
 
@@ -412,7 +400,7 @@ TEST(NpzTest, NpzWriteRejectsNpyNamedOtherMember) {
 // ---- interop with numpy ----
 
 TEST(NpzNumpyTest, NumpyLoadsOurNpz) {
-  if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy not found";
+  UMF_REQUIRE_NUMPY();
   const fs::path dir = test::scratch_dir();
   NpzFile npz;
   npz.arrays["a"] = make_array({2, 3}, DType::kFloat32, {1, 2, 3, 4, 5, 6.5});
@@ -431,18 +419,18 @@ assert d['a'].dtype == np.float32 and d['a'].shape == (2, 3)
 assert np.array_equal(d['a'], np.array([[1, 2, 3], [4, 5, 6.5]], np.float32))
 assert d['b'].dtype == np.float64 and d['b'].shape == () and d['b'] == 0.1
 )";
-  EXPECT_EQ(run_python(dir, code, {dir / "ours.npz"}), 0);
+  EXPECT_EQ(test::run_python(dir, code, {dir / "ours.npz"}), 0);
 }
 
 TEST(NpzNumpyTest, ReadsNumpySavezWithZip64Headers) {
-  if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy not found";
+  UMF_REQUIRE_NUMPY();
   const fs::path dir = test::scratch_dir();
   const std::string code = R"(
 import sys, numpy as np
 a = (np.arange(2 * 5 * 22 * 3) / 4).astype(np.float32).reshape(2, 5, 22, 3)
 np.savez(sys.argv[1], joints=a, fps=np.float32(20), qpos=np.linspace(0, 1, 7))
 )";
-  ASSERT_EQ(run_python(dir, code, {dir / "np.npz"}), 0);
+  ASSERT_EQ(test::run_python(dir, code, {dir / "np.npz"}), 0);
   const std::vector<uint8_t> raw = read_file_bytes(dir / "np.npz");
   ASSERT_GE(raw.size(), 30u);
   // force_zip64: the first local header carries a ZIP64 extra field (id 1); depending on the
@@ -460,13 +448,13 @@ np.savez(sys.argv[1], joints=a, fps=np.float32(20), qpos=np.linspace(0, 1, 7))
 }
 
 TEST(NpzNumpyTest, ReadsNumpySavezCompressed) {
-  if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy not found";
+  UMF_REQUIRE_NUMPY();
   const fs::path dir = test::scratch_dir();
   const std::string code = R"(
 import sys, numpy as np
 np.savez_compressed(sys.argv[1], zeros=np.zeros((1000, 3)), ramp=np.arange(10, dtype=np.float32))
 )";
-  ASSERT_EQ(run_python(dir, code, {dir / "c.npz"}), 0);
+  ASSERT_EQ(test::run_python(dir, code, {dir / "c.npz"}), 0);
   const NpzFile npz = npz_read(dir / "c.npz");
   EXPECT_EQ(npz.arrays.at("zeros").shape, (std::vector<int64_t>{1000, 3}));
   EXPECT_EQ(npz.arrays.at("zeros").data, std::vector<double>(3000, 0.0));

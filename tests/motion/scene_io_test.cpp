@@ -10,6 +10,7 @@
 #include <functional>
 #include <limits>
 
+#include "python.h"
 #include "test_paths.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
@@ -135,19 +136,6 @@ std::string write_error(const fs::path& path, const Scene& scene) {
   return "";
 }
 
-bool have_numpy() {
-  static const bool ok = std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") == 0;
-  return ok;
-}
-
-int run_python(const fs::path& dir, const std::string& code, const std::vector<fs::path>& args) {
-  const fs::path script = dir / "check.py";
-  std::ofstream(script) << code;
-  std::string command = "/usr/bin/python3 '" + script.string() + "'";
-  for (const auto& a : args) command += " '" + a.string() + "'";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 // ---- round trips and layout ----
 
@@ -403,7 +391,7 @@ TEST(SceneIoTest, WriteRejectsBadExtras) {
 // ---- interop with numpy ----
 
 TEST(SceneIoNumpyTest, NumpyReadsOurScene) {
-  if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy not found";
+  UMF_REQUIRE_NUMPY();
   const fs::path dir = test::scratch_dir();
   scene_write(dir / "ours.npz", rich_scene());
   const std::string code = R"(
@@ -422,11 +410,11 @@ assert meta['format'] == 'umf.scene' and meta['version'] == 1, meta
 assert meta['texts'] == ['two people wave', 'a greeting'] and meta['seed'] == 42
 assert len(meta['joint_names']) == 22 and meta['parents'][0] == -1
 )";
-  EXPECT_EQ(run_python(dir, code, {dir / "ours.npz"}), 0);
+  EXPECT_EQ(test::run_python(dir, code, {dir / "ours.npz"}), 0);
 }
 
 TEST(SceneIoNumpyTest, ReadsSceneWrittenByNumpy) {
-  if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy not found";
+  UMF_REQUIRE_NUMPY();
   const fs::path dir = test::scratch_dir();
   const std::string code = R"(
 import sys, json, zipfile, numpy as np
@@ -439,7 +427,7 @@ meta = {'format': 'umf.scene', 'version': 1, 'texts': ['from numpy'], 'seed': No
 with zipfile.ZipFile(path, 'a') as z:
     z.writestr('meta.json', json.dumps(meta))
 )";
-  ASSERT_EQ(run_python(dir, code, {dir / "np.npz"}), 0);
+  ASSERT_EQ(test::run_python(dir, code, {dir / "np.npz"}), 0);
   const Scene scene = scene_read(dir / "np.npz");
   EXPECT_EQ(scene.num_people(), 2);
   EXPECT_EQ(scene.num_frames(), 4);
