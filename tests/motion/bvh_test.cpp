@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "fixtures.h"
 #include "test_paths.h"
 #include "umf/motion/error.h"
 #include "umf/motion/kinematics.h"
@@ -518,18 +519,7 @@ TEST(BvhExportTest, EulerZyxRecomposesEveryRotation) {
       }
 }
 
-// The HumanML3D fixture clip (116, 22, 3), Y-up, converted to W; HumanML3D runs at 20 fps.
-Motion humanml3d_fixture_W() {
-  const NpyArray a = npy_read(test::shared_data_dir() / "humanml3d" / "000000_new_joints.npy");
-  EXPECT_EQ(a.shape, (std::vector<int64_t>{116, kNumJoints, 3}));
-  Motion m(a.shape[0], 20.0);
-  for (int64_t t = 0; t < m.num_frames(); ++t)
-    for (int j = 0; j < kNumJoints; ++j) {
-      const double* p = &a.data[(t * kNumJoints + j) * 3];
-      m.joint(t, j) = yup_to_zup(Vector3d(p[0], p[1], p[2])).cast<float>();
-    }
-  return m;
-}
+using test::humanml3d_fixture_W;
 
 double max_joint_error_m(const Motion& a, const Motion& b) {
   EXPECT_EQ(a.num_frames(), b.num_frames());

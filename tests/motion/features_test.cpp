@@ -8,6 +8,7 @@
 #include <numbers>
 #include <vector>
 
+#include "fixtures.h"
 #include "test_paths.h"
 #include "umf/motion/error.h"
 #include "umf/motion/kinematics.h"
@@ -21,18 +22,7 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 using JointPositions = std::array<Vector3d, kNumJoints>;  // (J, 3)
 
-// The HumanML3D fixture clip (116, 22, 3), Y-up, converted to W; HumanML3D runs at 20 fps.
-Motion humanml3d_fixture_W() {
-  const NpyArray array = npy_read(test::shared_data_dir() / "humanml3d" / "000000_new_joints.npy");
-  EXPECT_EQ(array.shape, (std::vector<int64_t>{116, kNumJoints, 3}));
-  Motion motion(array.shape[0], 20.0);
-  for (int64_t t = 0; t < motion.num_frames(); ++t)
-    for (int j = 0; j < kNumJoints; ++j) {
-      const double* p = &array.data[(t * kNumJoints + j) * 3];
-      motion.joint(t, j) = yup_to_zup(Vector3d(p[0], p[1], p[2])).cast<float>();
-    }
-  return motion;
-}
+using test::humanml3d_fixture_W;
 
 // Parameters of a synthetic person on the rest skeleton in W.
 struct WalkParams {

@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "fixtures.h"
 #include "test_paths.h"
 #include "umf/motion/error.h"
 #include "umf/motion/npy.h"
@@ -48,20 +49,7 @@ JointPositions motion_frame(const Motion& motion, int64_t t) {
   return p;
 }
 
-// The HumanML3D fixture clip (116, 22, 3), Y-up, converted to W; HumanML3D runs at 20 fps.
-Motion humanml3d_fixture_W() {
-  const NpyArray array = npy_read(test::shared_data_dir() / "humanml3d" / "000000_new_joints.npy");
-  EXPECT_EQ(array.shape.size(), 3u);
-  EXPECT_EQ(array.shape[1], kNumJoints);
-  EXPECT_EQ(array.shape[2], 3);
-  Motion motion(array.shape[0], 20.0);
-  for (int64_t t = 0; t < motion.num_frames(); ++t)
-    for (int j = 0; j < kNumJoints; ++j) {
-      const double* p = &array.data[(t * kNumJoints + j) * 3];
-      motion.joint(t, j) = yup_to_zup(Vector3d(p[0], p[1], p[2])).cast<float>();
-    }
-  return motion;
-}
+using test::humanml3d_fixture_W;
 
 // A pose with random local rotations of every joint and a random root position.
 Pose random_pose(std::mt19937& rng) {
