@@ -12,6 +12,14 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(UMF_WERROR "Treat warnings as errors" OFF)
+# The engine trains on CPU: Eigen's GEMM is about 3x faster with AVX2/FMA than with the SSE2
+# baseline. Builds are made on the machine that runs them (scripts/build), so native is safe;
+# turn it off to build a binary for other CPUs. AVX-512 stays off: GCC 12 warns falsely inside
+# Eigen's AVX-512 kernels (-Wmaybe-uninitialized), and AVX2/FMA give the bulk of the speed.
+option(UMF_NATIVE "Optimise for this machine's CPU (-march=native, without AVX-512)" ON)
+if(UMF_NATIVE)
+  add_compile_options(-march=native -mno-avx512f)
+endif()
 add_compile_options(-Wall -Wextra)
 if(UMF_WERROR)
   add_compile_options(-Werror)

@@ -18,7 +18,9 @@ function(umf_add_module_tests module)
   if(module STREQUAL "cli")
     add_dependencies(umf_${module}_tests umf)  # these tests run the built binary
   endif()
-  gtest_discover_tests(umf_${module}_tests DISCOVERY_TIMEOUT 60)
+  # CTest runs tests side by side on the two cores: one OpenMP thread each, no spinning.
+  gtest_discover_tests(umf_${module}_tests DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=PASSIVE")
 endfunction()
 
 umf_add_module_tests(motion umf::motion)
