@@ -91,6 +91,7 @@ const std::vector<Benchmark>& benchmarks() {
       {"bvh_import", "parse the CMU 01_01 clip and map it onto SMPL-22 at 30 fps", bench_bvh_import},
       {"features", "InterGen 262-dim features of the CMU clip and back", bench_features},
       {"scene_io", "write and read an 8-person scene of the CMU clip", bench_scene_io},
+      engine_benchmark(),
   };
   return all;
 }

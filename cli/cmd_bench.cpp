@@ -12,6 +12,7 @@ namespace {
 struct BenchCliOptions {
   std::string name;
   int repeats = 5;
+  int threads = 0;
 };
 
 int list_benchmarks() {
@@ -30,6 +31,7 @@ void register_bench(Registry& registry) {
       if (b.name != o->name) continue;
       bench::BenchOptions options;
       options.repeats = o->repeats;
+      options.threads = o->threads;
       const nlohmann::json figures = b.run(options, std::cerr);
       std::cout << nlohmann::json({{"benchmark", b.name}, {"figures", figures}}).dump() << "\n";
       return kExitOk;
@@ -40,6 +42,8 @@ void register_bench(Registry& registry) {
   cmd->add_option("--repeats", o->repeats, "Timed repetitions (median reported)")
       ->default_val(5)
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::Range(1, 1024));
 }
 
 }  // namespace umf::cli

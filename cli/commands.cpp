@@ -31,6 +31,7 @@ void register_all(Registry& registry) {
   register_export(registry);
   register_info(registry);
   register_bench(registry);
+  register_vocab(registry);
 }
 
 void register_help(Registry& registry) {

@@ -43,5 +43,6 @@ void register_info(Registry& registry);
 void register_import(Registry& registry);
 void register_export(Registry& registry);
 void register_bench(Registry& registry);
+void register_vocab(Registry& registry);
 
 }  // namespace umf::cli

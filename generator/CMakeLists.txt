@@ -9,6 +9,4 @@ add_library(umf::generator ALIAS umf_generator)
 target_include_directories(umf_generator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(umf_generator PUBLIC umf::motion Eigen3::Eigen nlohmann_json::nlohmann_json
-                                            OpenMP::OpenMP_CXX)
-# -march=native is not used: weights and results must not depend on the build machine's ISA
-# beyond what Release -O2/-O3 gives; the bench records the machine.
+                                            OpenMP::OpenMP_CXX PRIVATE ZLIB::ZLIB)

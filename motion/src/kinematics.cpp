@@ -204,7 +204,10 @@ Quaterniond rotation_between(const Vector3d& a, const Vector3d& b) {
   const Vector3d c = u.cross(v);
   const double angle = std::atan2(c.norm(), u.dot(v));
   Vector3d axis = c - u * u.dot(c);
-  if (!(axis.norm() > 1e-100)) {
+  // below 1e-12 the cross product is rounding noise (FMA contraction makes it non-zero even for
+  // exactly opposite vectors) and its direction means nothing; the error of treating such a
+  // pair as exactly parallel or antiparallel is under 1e-12 rad
+  if (!(axis.norm() > 1e-12)) {
     if (u.dot(v) > 0.0) return Quaterniond::Identity();  // parallel
     // exactly antiparallel: half a turn about any axis perpendicular to u; take the basis axis
     // least aligned with u so that the cross product is well conditioned

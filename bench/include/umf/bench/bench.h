@@ -13,6 +13,7 @@ namespace umf::bench {
 struct BenchOptions {
   int repeats = 5;        // timed repetitions (the median is reported)
   std::string data_dir;   // optional input folder (benchmarks that need real data)
+  int threads = 0;        // OpenMP threads for the engine (0: all cores)
 };
 
 struct Benchmark {
@@ -20,6 +21,9 @@ struct Benchmark {
   std::string description;
   std::function<nlohmann::json(const BenchOptions&, std::ostream& log)> run;
 };
+
+// The engine benchmark (engine_bench.cpp).
+const Benchmark& engine_benchmark();
 
 // Every registered benchmark, in a fixed order.
 const std::vector<Benchmark>& benchmarks();
