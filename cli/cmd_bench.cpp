@@ -32,8 +32,11 @@ void register_bench(Registry& registry) {
       bench::BenchOptions options;
       options.repeats = o->repeats;
       options.threads = o->threads;
+      // the last line: one flat JSON object, the benchmark's name first
       const nlohmann::json figures = b.run(options, std::cerr);
-      std::cout << nlohmann::json({{"benchmark", b.name}, {"figures", figures}}).dump() << "\n";
+      nlohmann::ordered_json line = {{"benchmark", b.name}};
+      for (const auto& [key, value] : figures.items()) line[key] = value;
+      std::cout << line.dump() << "\n";
       return kExitOk;
     }
     throw Error("bench: unknown benchmark '" + o->name + "' (umf bench lists them)");

@@ -175,6 +175,22 @@ TEST(CliTest, ExportsBvhAndJsonThatReimport) {
   EXPECT_NEAR(json["people"][0]["joints"][5][15][2].get<double>(), a.people[0].joint(5, 15).z(), 1e-5);
 }
 
+// A benchmark ends with one flat JSON object (this once crashed: the figures were iterated after
+// the temporary holding them was gone).
+TEST(CliTest, BenchPrintsOneJsonObjectLast) {
+  const auto dir = test::scratch_dir();
+  RunResult r = run_umf("bench features --repeats 1", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string last = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);
+  const auto json = nlohmann::json::parse(last);
+  EXPECT_EQ(json["benchmark"], "features");
+  EXPECT_GT(json["features_frames_per_s"].get<double>(), 0.0);
+  r = run_umf("bench", dir);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_THAT(r.out, HasSubstr("engine"));
+  EXPECT_EQ(run_umf("bench no_such_bench", dir).exit_code, 1);
+}
+
 // The bad-input table: each case writes a malformed input, runs a command on it and expects exit
 // code 1, exactly one line on stderr naming the input and the problem, and no output file.
 struct BadInput {

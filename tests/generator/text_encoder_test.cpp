@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "gradcheck.h"
 
@@ -93,6 +94,36 @@ TEST(TextEncoderTest, EmptyTextIsOneLearnedNullCondition) {
   TextEncoderActs bare;
   text_encoder_forward(bare, nullptr, empty, f.store, f.encoder, Fixture::B, 0, {});
   for (int c = 0; c < C; ++c) EXPECT_NEAR(bare.out[c], acts.out[c], 1e-6);
+}
+
+std::filesystem::path bundled_vocab() {
+  return std::filesystem::path(UMF_SOURCE_DIR) / "models" / "vocab" / "wink-sg100d-30k.vocab";
+}
+
+TEST(TextEncoderTest, EmbedsTextsWithTheBundledVocabulary) {
+  const Vocab vocab = Vocab::load(bundled_vocab());
+  const WordBatch batch =
+      embed_texts(vocab, {"A person walks forward.", "", "two people bow"}, 4);
+  EXPECT_EQ(batch.B, 3);
+  EXPECT_EQ(batch.D, 100);
+  EXPECT_EQ(batch.lengths, (std::vector<int>{4, 0, 3}));  // "a person walks forward" cut at 4
+  EXPECT_EQ(batch.W, 4);
+  const float* walks = vocab.vector(*vocab.index("walks"));
+  for (int d = 0; d < 100; ++d) EXPECT_EQ(batch.words[(0 * 4 + 2) * 100 + d], walks[d]);
+  for (int d = 0; d < 100; ++d) EXPECT_EQ(batch.words[(2 * 4 + 3) * 100 + d], 0.f);  // padding
+  // the encoder runs on it end to end
+  TextEncoderConfig config;
+  config.dims = {16, 2, 32, 0.f};
+  config.max_words = 4;
+  nn::ParamStore store;
+  const TextEncoder encoder = add_text_encoder(store, "text", config);
+  store.allocate();
+  nn::Rng rng(3);
+  store.initialise(rng);
+  TextEncoderActs acts;
+  text_encoder_forward(acts, batch.words.data(), batch.lengths.data(), store, encoder, batch.B,
+                       batch.W, {});
+  for (float v : acts.out) ASSERT_TRUE(std::isfinite(v));
 }
 
 }  // namespace

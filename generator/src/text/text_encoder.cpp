@@ -8,6 +8,26 @@
 
 namespace umf::text {
 
+WordBatch embed_texts(const Vocab& vocab, const std::vector<std::string>& texts, int max_words) {
+  WordBatch batch;
+  batch.B = static_cast<int>(texts.size());
+  batch.D = vocab.dim();
+  std::vector<TextEncoding> encodings;
+  for (const std::string& text : texts) {
+    encodings.push_back(vocab.encode(text));
+    const int n = std::min(static_cast<int>(encodings.back().ids.size()), max_words);
+    batch.lengths.push_back(n);
+    batch.W = std::max(batch.W, n);
+  }
+  batch.words.assign(size_t(batch.B) * batch.W * batch.D, 0.f);
+  for (int b = 0; b < batch.B; ++b)
+    for (int w = 0; w < batch.lengths[b]; ++w) {
+      const float* v = vocab.vector(encodings[b].ids[w]);
+      std::copy(v, v + batch.D, &batch.words[(size_t(b) * batch.W + w) * batch.D]);
+    }
+  return batch;
+}
+
 TextEncoder add_text_encoder(nn::ParamStore& store, const std::string& prefix,
                              const TextEncoderConfig& config) {
   TextEncoder e;

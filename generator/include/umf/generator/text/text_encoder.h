@@ -25,6 +25,7 @@
 
 #include "umf/generator/nn/params.h"
 #include "umf/generator/nn/transformer.h"
+#include "umf/generator/text/vocab.h"
 
 namespace umf::text {
 
@@ -58,6 +59,19 @@ struct TextEncoderScratch {
   nn::TransformerScratch transformer;
   std::vector<float> dhead_out, dtokens, dprojected;  // (B, S, C), (B, S, C), (B, W, C)
 };
+
+// A batch of texts as the encoder's input: the frozen vectors of their words.
+struct WordBatch {
+  int B = 0;                  // texts
+  int W = 0;                  // words per text (the longest, at most max_words)
+  int D = 0;                  // word-vector dims
+  std::vector<float> words;   // (B, W, D); rows beyond a text's length are zeros
+  std::vector<int> lengths;   // (B) words of each text, cut at max_words; "" gives 0
+};
+
+// Tokenizes and looks up every text (unknown words take the vocabulary's unknown vector); texts
+// longer than max_words keep their first max_words words.
+WordBatch embed_texts(const Vocab& vocab, const std::vector<std::string>& texts, int max_words);
 
 TextEncoder add_text_encoder(nn::ParamStore& store, const std::string& prefix,
                              const TextEncoderConfig& config);
