@@ -271,14 +271,47 @@ std::string bvh_detect_profile(const BvhClip& clip) {
   return std::string(detect(clip, all_profiles()).name);
 }
 
-BvhImportResult bvh_import(const BvhClip& clip, const BvhImportOptions& options) {
-  check_clip(clip);
+bool bvh_has_reference_frame(const BvhClip& clip) {
+  if (clip.num_frames < 3) return false;
+  auto all_rotations_whole = [&clip](int64_t f) {
+    const double* values = clip.frame(f);
+    for (const BvhJoint& joint : clip.joints)
+      for (size_t c = 0; c < joint.channels.size(); ++c) {
+        const BvhChannel channel = joint.channels[c];
+        if (channel != BvhChannel::kXrotation && channel != BvhChannel::kYrotation &&
+            channel != BvhChannel::kZrotation)
+          continue;
+        const double v = values[joint.first_channel + static_cast<int>(c)];
+        if (std::abs(v - std::round(v)) > 1e-9) return false;
+      }
+    return true;
+  };
+  return all_rotations_whole(0) && !all_rotations_whole(1);
+}
+
+namespace {
+
+// The clip without its frame 0.
+BvhClip without_first_frame(const BvhClip& clip) {
+  BvhClip trimmed = clip;
+  trimmed.values.erase(trimmed.values.begin(), trimmed.values.begin() + clip.num_channels);
+  trimmed.num_frames -= 1;
+  return trimmed;
+}
+
+}  // namespace
+
+BvhImportResult bvh_import(const BvhClip& source_clip, const BvhImportOptions& options) {
+  check_clip(source_clip);
+  const bool reference = bvh_has_reference_frame(source_clip);
+  const BvhClip clip = reference ? without_first_frame(source_clip) : source_clip;
   const std::vector<Profile> profiles = all_profiles();
   const Profile& profile = detect(clip, profiles);
   BvhImportResult result;
   result.profile = std::string(profile.name);
   result.scale_m_per_unit = options.scale_m_per_unit.value_or(profile.scale_m_per_unit);
   result.source_fps = bvh_frame_rate_hz(clip);
+  result.dropped_reference_frame = reference;
   check_options(clip, options, result.scale_m_per_unit);
 
   const std::vector<Vector3d> p_file = map_frames(clip, resolve(clip, profile));

@@ -186,6 +186,7 @@ Scene import_bvh(const std::filesystem::path& path, const BvhImportOptions& opti
                   {"scale_m_per_unit", result.scale_m_per_unit},
                   {"source_fps", result.source_fps},
                   {"source_frames", clip.num_frames},
+                  {"dropped_reference_frame", result.dropped_reference_frame},
                   {"grounded", options.ground}};
   scene_validate(scene, path.string());
   return scene;

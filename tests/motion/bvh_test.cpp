@@ -594,6 +594,24 @@ TEST(BvhExportTest, CmuRoundTripsToAMillimetre) {
   expect_plausible_person(m1, "CMU after export");
 }
 
+// cgspeed's CMU files start with a rest pose (whole-degree rotations); it is not motion, and kept
+// it made the first frame step a 15 cm jump of both feet.
+TEST(BvhImportTest, DropsTheCmuReferencePose) {
+  UMF_REQUIRE_FILE(test::kCmuBvh);
+  const BvhClip clip = bvh_read(test::kCmuBvh);
+  EXPECT_TRUE(bvh_has_reference_frame(clip));
+  const BvhImportResult r = bvh_import(clip, import_options(30));
+  EXPECT_TRUE(r.dropped_reference_frame);
+  EXPECT_NEAR(static_cast<double>(r.motion.num_frames()), 688.0, 1.0);
+  for (int j : {kLeftFoot, kRightFoot, kLeftWrist, kRightWrist})
+    EXPECT_LT((r.motion.joint_d(1, j) - r.motion.joint_d(0, j)).norm(), 0.05) << kJointNames[j];
+  // a motion file whose first frame is motion keeps it
+  const std::string bvh = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition "
+                          "Zposition Zrotation Yrotation Xrotation\n End Site\n {\n OFFSET 0 1 0\n }\n}\n"
+                          "MOTION\nFrames: 3\nFrame Time: 0.1\n0 0 0 0.5 0 0\n0 0 0 0 0 0\n0 0 0 1 0 0\n";
+  EXPECT_FALSE(bvh_has_reference_frame(bvh_parse(bvh, "x.bvh")));
+}
+
 TEST(BvhImportTest, ImportedBonesKeepOneLength) {
   UMF_REQUIRE_FILE(test::kCmuBvh);
   const Motion m = bvh_to_motion(bvh_read(test::kCmuBvh), import_options(30));

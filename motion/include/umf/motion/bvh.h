@@ -85,7 +85,14 @@ struct BvhImportResult {
   std::string profile;           // detected skeleton: "cmu", "mocap21" or "smpl22"
   double scale_m_per_unit = 1;   // the scale used
   double source_fps = 0;         // the file's frame rate (bvh_frame_rate_hz)
+  bool dropped_reference_frame = false;  // frame 0 was a rest pose, not motion (see below)
 };
+
+// True when frame 0 is a reference pose rather than motion, as in the cgspeed conversions of the
+// CMU database (assimp's 01_01.bvh): every rotation of frame 0 is a whole number of degrees
+// (mostly 0, with the arms at +-17 or so), while frame 1 is not. The importer drops such a frame;
+// kept, it makes the first step of the clip a 15 cm jump of both feet.
+bool bvh_has_reference_frame(const BvhClip& clip);
 
 // The name of the skeleton profile the clip matches. Throws Error naming, for every known profile,
 // the joints the clip lacks, when none matches.
