@@ -2,6 +2,7 @@
 #include "umf/motion/motion.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -48,6 +49,31 @@ void scene_validate(const Scene& scene, const std::string& where) {
     if (scene.people[i].fps != scene.people[0].fps)
       fail(where, "person " + std::to_string(i) + " has a different fps from person 0");
   }
+}
+
+Motion motion_resample(const Motion& motion, double fps) {
+  if (fps == motion.fps) return motion;
+  const int64_t frames = motion.num_frames();
+  const double last = std::floor(motion.duration_s() * fps + 1e-9);
+  Motion out(static_cast<int64_t>(last) + 1, fps);
+  for (int64_t k = 0; k < out.num_frames(); ++k) {
+    const double u = static_cast<double>(k) * motion.fps / fps;  // source frame, fractional
+    const int64_t i = std::min<int64_t>(static_cast<int64_t>(std::floor(u)), frames - 1);
+    const int64_t i1 = std::min<int64_t>(i + 1, frames - 1);
+    const float w = static_cast<float>(std::clamp(u - static_cast<double>(i), 0.0, 1.0));
+    for (int j = 0; j < kNumJoints; ++j)
+      out.joint(k, j) = (1.f - w) * motion.joint(i, j) + w * motion.joint(i1, j);
+  }
+  return out;
+}
+
+Motion motion_crop(const Motion& motion, int64_t start, int64_t count) {
+  assert(start >= 0 && count >= 0 && start + count <= motion.num_frames());
+  Motion out(count, motion.fps);
+  const size_t floats_per_frame = kNumJoints * 3;
+  std::copy(motion.p_W.begin() + start * floats_per_frame,
+            motion.p_W.begin() + (start + count) * floats_per_frame, out.p_W.begin());
+  return out;
 }
 
 float motion_lowest_z(const Motion& motion) {

@@ -67,6 +67,13 @@ struct Scene {
 // Checks a scene: 1..kMaxPeople persons, each valid, all of equal length and fps.
 void scene_validate(const Scene& scene, const std::string& where);
 
+// The motion at another frame rate, by linear interpolation of joint positions at times k / fps
+// for k = 0 .. floor(duration * fps) (a whole-number ratio keeps the source frames exactly).
+Motion motion_resample(const Motion& motion, double fps);
+
+// Frames [start, start + count) of a motion.
+Motion motion_crop(const Motion& motion, int64_t start, int64_t count);
+
 // Lowest z over all joints and frames (metres); +inf for an empty motion.
 float motion_lowest_z(const Motion& motion);
 
