@@ -14,4 +14,11 @@ void make_parent_dirs(const std::filesystem::path& path);
 // Writes a scene (atomically) after creating its folder, and says so on stdout.
 void write_scene_and_report(const std::filesystem::path& path, const Scene& scene);
 
+// A file bundled under models/ (e.g. "vocab/wink-sg100d-30k.vocab"), looked for in this order:
+//   1. $UMF_MODELS_DIR/<relative> when the variable is set (and only there);
+//   2. <folder of the umf binary>/../models/<relative> (a build folder at the checkout's root);
+//   3. <source checkout this binary was compiled from>/models/<relative>.
+// Throws Error naming the places tried when it is in none of them.
+std::filesystem::path bundled_model_path(const std::string& relative);
+
 }  // namespace umf::cli

@@ -31,38 +31,8 @@ struct VocabUseOptions {
   std::string vocab;  // empty: the bundled file
 };
 
-// The bundled vocabulary, looked for in this order:
-//   1. $UMF_MODELS_DIR/vocab/ when the variable is set (and only there);
-//   2. <folder of the umf binary>/../models/vocab/ (a build folder at the checkout's root);
-//   3. <source checkout this binary was compiled from>/models/vocab/ (from __FILE__).
-fs::path bundled_vocab_path() {
-  if (const char* env = std::getenv("UMF_MODELS_DIR"); env != nullptr && *env != '\0') {
-    const fs::path p = fs::path(env) / "vocab" / kBundledVocab;
-    if (!fs::is_regular_file(p))
-      fail(p.string(),
-           "not found (UMF_MODELS_DIR is set); pass --vocab FILE or fix UMF_MODELS_DIR");
-    return p;
-  }
-  std::vector<fs::path> candidates;
-  std::error_code error;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-  if (!error)
-    candidates.push_back(exe.parent_path().parent_path() / "models" / "vocab" / kBundledVocab);
-  const fs::path this_file(__FILE__);  // <checkout>/cli/cmd_vocab.cpp
-  if (this_file.is_absolute())
-    candidates.push_back(this_file.parent_path().parent_path() / "models" / "vocab" /
-                         kBundledVocab);
-  std::string tried;
-  for (const fs::path& p : candidates) {
-    if (fs::is_regular_file(p)) return p;
-    tried += (tried.empty() ? "" : ", ") + p.lexically_normal().string();
-  }
-  fail("vocab", "bundled " + std::string(kBundledVocab) + " not found (looked in " + tried +
-                    "); pass --vocab FILE or set UMF_MODELS_DIR");
-}
-
 fs::path vocab_path(const std::string& option) {
-  return option.empty() ? bundled_vocab_path() : fs::path(option);
+  return option.empty() ? bundled_model_path(std::string("vocab/") + kBundledVocab) : fs::path(option);
 }
 
 std::string joined(const std::vector<std::string>& words, const std::string& separator = " ") {
