@@ -30,6 +30,7 @@ void register_all(Registry& registry) {
   register_import(registry);
   register_export(registry);
   register_info(registry);
+  register_corpus(registry);
   register_bench(registry);
   register_vocab(registry);
 }

@@ -43,6 +43,7 @@ void register_info(Registry& registry);
 void register_import(Registry& registry);
 void register_export(Registry& registry);
 void register_bench(Registry& registry);
+void register_corpus(Registry& registry);
 void register_vocab(Registry& registry);
 
 }  // namespace umf::cli

@@ -191,6 +191,25 @@ TEST(CliTest, BenchPrintsOneJsonObjectLast) {
   EXPECT_EQ(run_umf("bench no_such_bench", dir).exit_code, 1);
 }
 
+TEST(CliTest, CorpusAddThenStats) {
+  UMF_REQUIRE_SHARED_DATA();
+  const auto dir = test::scratch_dir();
+  const auto h3d = test::shared_data_dir() / "humanml3d";
+  RunResult r = run_umf("import humanml3d " + (h3d / "000000_new_joints.npy").string() + " --texts " +
+                            (h3d / "000000_texts.txt").string() + " --out " + (dir / "kick.npz").string(),
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_umf("corpus add " + (dir / "corpus").string() + " --from " + (dir / "kick.npz").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_umf("corpus stats --json " + (dir / "corpus").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto stats = nlohmann::json::parse(r.out);
+  EXPECT_EQ(stats["clips"], 1);
+  EXPECT_EQ(stats["captions"], 4);
+  EXPECT_EQ(stats["clips_per_action"]["real:humanml3d"], 1);
+  EXPECT_EQ(run_umf("corpus stats " + (dir / "nothing").string(), dir).exit_code, 1);
+}
+
 // The bad-input table: each case writes a malformed input, runs a command on it and expects exit
 // code 1, exactly one line on stderr naming the input and the problem, and no output file.
 struct BadInput {
