@@ -1,0 +1,640 @@
+// Locomotion: path -> gait clock -> footsteps -> pelvis -> foot states -> IK -> Motion.
+#include "umf/generator/corpus/locomotion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+
+#include "umf/motion/error.h"
+
+namespace umf::corpus {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr double kGravity = 9.81;      // m/s^2
+constexpr double kPlanReach = 0.99;    // footsteps are planned within this fraction of leg length
+constexpr double kToeOffReach = 0.93;  // hip-ankle distance at toe-off, fraction of leg length
+constexpr double kLandReach = 0.975;  // flat landing within this fraction (slack for late swing)
+constexpr double kMaxPitch = 75 * kDeg;  // foot bone below horizontal, at most
+constexpr double kRollSplit = 0.4;     // stance fraction where landing roll ends and heel-off begins
+
+// quintic smoothstep on [0, 1] (clamped): zero first and second derivatives at both ends
+double s5(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+}
+
+// C2 bump on [0, 1], peak 1 at u = 0.5, zero outside
+double bump3(double u) {
+  if (u <= 0.0 || u >= 1.0) return 0.0;
+  const double v = u * (1.0 - u);
+  return 64.0 * v * v * v;
+}
+
+double wrap_angle(double a) { return std::remainder(a, 2.0 * kPi); }
+
+Vector2d heading_dir(double heading) { return {std::cos(heading), std::sin(heading)}; }
+Vector2d left_dir(double heading) { return {-std::sin(heading), std::cos(heading)}; }
+
+struct GaitSpec {
+  double duty = 0.6;            // stance fraction of the stride
+  double height_frac = 0.985;   // hip-ankle distance at mid-stance, fraction of leg length
+  double bob_m = 0.035;         // vertical bob, peak to peak (walking: at least what reach needs)
+  bool bob_high_mid_stance = true;  // walking vaults over the stance leg; jog/run compress
+  double sway_m = 0.025;        // lateral sway amplitude towards the stance foot, metres
+  double yaw_rad = 4 * kDeg;    // pelvis yaw amplitude
+  double clearance_m = 0.07;    // toe clearance above its foot-flat height at mid-swing
+  double arm_swing_rad = 18 * kDeg;  // shoulder flexion amplitude
+  double elbow_rad = 15 * kDeg;      // mean elbow flexion
+  double lean_per_mps = 2.0 * kDeg;  // forward torso lean per m/s of forward speed
+  double heel_off_rad = 12 * kDeg;   // nominal extra foot pitch at toe-off
+  double dorsi_rad = 8 * kDeg;       // mid-swing toe lift (pitch reduction; < 0: toes down)
+  double half_width_m = 0.11;        // lateral foot offset from the path, metres
+  double plant_back_m = 0.0;         // footsteps further back (landing closer under the body)
+};
+
+GaitSpec gait_spec(LocomotionKind kind, Gait gait) {
+  GaitSpec spec;
+  if (kind == LocomotionKind::kStraight || kind == LocomotionKind::kCurved) {
+    if (gait == Gait::kJog) {
+      spec.duty = 0.4;
+      spec.height_frac = 0.93;
+      spec.bob_m = 0.05;
+      spec.bob_high_mid_stance = false;
+      spec.sway_m = 0.012;
+      spec.yaw_rad = 5 * kDeg;
+      spec.clearance_m = 0.11;
+      spec.arm_swing_rad = 28 * kDeg;
+      spec.elbow_rad = 75 * kDeg;
+      spec.heel_off_rad = 18 * kDeg;
+      spec.dorsi_rad = -10 * kDeg;  // the foot trails the flexed knee
+      spec.half_width_m = 0.08;
+      spec.plant_back_m = 0.025;
+    } else if (gait == Gait::kRun) {
+      spec.duty = 0.32;
+      spec.height_frac = 0.91;
+      spec.bob_m = 0.07;
+      spec.bob_high_mid_stance = false;
+      spec.sway_m = 0.008;
+      spec.yaw_rad = 6 * kDeg;
+      spec.clearance_m = 0.16;
+      spec.arm_swing_rad = 38 * kDeg;
+      spec.elbow_rad = 90 * kDeg;
+      spec.heel_off_rad = 22 * kDeg;
+      spec.dorsi_rad = -15 * kDeg;
+      spec.half_width_m = 0.07;
+      spec.plant_back_m = 0.05;
+    }
+  } else if (kind == LocomotionKind::kBackward) {
+    spec.duty = 0.62;
+    spec.arm_swing_rad = 10 * kDeg;
+    spec.clearance_m = 0.06;
+    spec.heel_off_rad = 6 * kDeg;
+  } else if (kind == LocomotionKind::kSideways) {
+    spec.duty = 0.6;
+    spec.sway_m = 0.0;
+    spec.yaw_rad = 0.0;
+    spec.arm_swing_rad = 4 * kDeg;
+    spec.clearance_m = 0.06;
+    spec.heel_off_rad = 4 * kDeg;
+    spec.dorsi_rad = 4 * kDeg;
+  } else if (kind == LocomotionKind::kTurnInPlace) {
+    spec.duty = 0.62;
+    spec.bob_m = 0.01;
+    spec.sway_m = 0.02;
+    spec.yaw_rad = 0.0;
+    spec.arm_swing_rad = 5 * kDeg;
+    spec.clearance_m = 0.05;
+    spec.heel_off_rad = 4 * kDeg;
+    spec.dorsi_rad = 4 * kDeg;
+    spec.half_width_m = 0.12;
+  } else {  // idle
+    spec.bob_m = 0.0;
+    spec.sway_m = 0.02;
+    spec.yaw_rad = 0.0;
+    spec.arm_swing_rad = 0.0;
+    spec.elbow_rad = 10 * kDeg;
+    spec.half_width_m = 0.12;
+  }
+  return spec;
+}
+
+// One planted footstep of one foot: stance k spans gait phase [k, k + duty).
+struct Footstep {
+  Vector3d p_toe_W;          // planted toe joint
+  double yaw = 0.0;          // foot heading
+  double pitch_land = 0.0;   // extra pitch at landing (toe first), decays to flat by kRollSplit
+  double pitch_off = 0.0;    // extra pitch at toe-off (heel-off), rises from kRollSplit
+};
+
+class Synthesizer {
+ public:
+  Synthesizer(const LocomotionParams& params, const GaitStyle& style)
+      : params_(params), style_(style), character_(character_make(params.height_factor)),
+        spec_(gait_spec(params.kind, params.gait)) {
+    const double hf = params.height_factor;
+    const bool translating = params.kind != LocomotionKind::kTurnInPlace &&
+                             params.kind != LocomotionKind::kIdle;
+    speed_ = params.speed_mps > 0 ? params.speed_mps
+                                  : locomotion_default_speed(params.kind, params.gait);
+    if (!translating) speed_ = 0.0;
+    step_ = params.step_length_m > 0
+                ? params.step_length_m
+                : hf * locomotion_default_step_length(params.kind, params.gait, speed_);
+    stride_s_ = translating ? 2.0 * step_ / speed_ : 1.1;
+    turn_sign_ = params.turn_left ? 1.0 : -1.0;
+    half_width_ = hf * spec_.half_width_m + style.stance_width_m;
+    if (params.kind == LocomotionKind::kSideways)  // feet never closer than 0.15 m
+      half_width_ = std::max(half_width_, 0.5 * (0.15 * hf + step_));
+    leg_m_ = std::min(character_.thigh_m[0] + character_.shank_m[0],
+                      character_.thigh_m[1] + character_.shank_m[1]);
+    // the foot's midpoint sits under the hip at mid-stance
+    plant_back_m_ = 0.5 * character_.foot_m[0] * std::cos(character_.foot_flat_pitch_rad[0]) +
+                    hf * spec_.plant_back_m;
+    fit_pelvis_height();
+  }
+
+  LocomotionResult run() {
+    const int64_t frames = static_cast<int64_t>(std::llround(params_.duration_s * params_.fps)) + 1;
+    LocomotionResult result;
+    result.character = character_;
+    result.poses.reserve(frames);
+    for (int64_t f = 0; f < frames; ++f) {
+      const double t = static_cast<double>(f) / params_.fps;
+      Pose pose = upper_body_pose(t);
+      for (int s = 0; s < 2; ++s) {
+        const Side side = s == 0 ? Side::kLeft : Side::kRight;
+        Vector3d p_toe, p_ankle;
+        double yaw = 0.0;
+        const bool stance = foot_state(s, t, p_toe, p_ankle, yaw);
+        if (!stance) soften_reach(s, pose, p_toe, p_ankle);
+        const Vector3d pole(std::cos(yaw), std::sin(yaw), 0.0);
+        const IkResult leg = pose_leg_ik(character_, pose, side, p_ankle, pole);
+        if (!leg.reached && stance) ++result.ik_clamped;
+        pose_foot_ik(character_, pose, side, p_toe);
+      }
+      result.poses.push_back(pose);
+    }
+    result.motion = motion_from_poses(character_, result.poses, params_.fps);
+    return result;
+  }
+
+ private:
+  // soft IK for a swing foot: beyond the planning reach the ankle target is drawn towards the hip
+  // along a saturating curve, so the knee straightens smoothly instead of snapping (the toe moves
+  // with the ankle)
+  void soften_reach(int s, const Pose& pose, Vector3d& p_toe, Vector3d& p_ankle) const {
+    const Vector3d hip = pose.p_root + pose.q_local[kPelvis] *
+                                           character_.skeleton.offsets[s == 0 ? kLeftHip : kRightHip];
+    const Vector3d d = p_ankle - hip;
+    const double soft_start = kPlanReach * leg_m_, full = leg_m_ * 0.9995;
+    const double n = d.norm();
+    if (n <= soft_start) return;
+    const double span = full - soft_start;
+    const double n_soft = soft_start + span * (1.0 - std::exp(-(n - soft_start) / span));
+    const Vector3d shift = d * (n_soft / n) - d;
+    p_ankle += shift;
+    p_toe += shift;
+  }
+
+  // --- path: ground position of the pelvis and heading at time t (s), analytic for any t
+  Vector2d path_xy(double t) const {
+    const double h0 = params_.heading_rad;
+    const Vector2d start = params_.start_xy;
+    switch (params_.kind) {
+      case LocomotionKind::kStraight: return start + speed_ * t * heading_dir(h0);
+      case LocomotionKind::kBackward: return start - speed_ * t * heading_dir(h0);
+      case LocomotionKind::kSideways:
+        return start + (params_.move_left ? 1.0 : -1.0) * speed_ * t * left_dir(h0);
+      case LocomotionKind::kCurved: {
+        const double r = params_.turn_radius_m;
+        const Vector2d centre = start + turn_sign_ * r * left_dir(h0);
+        return centre - turn_sign_ * r * left_dir(path_heading(t));
+      }
+      default: return start;
+    }
+  }
+
+  double path_heading(double t) const {
+    switch (params_.kind) {
+      case LocomotionKind::kCurved:
+        return params_.heading_rad + turn_sign_ * speed_ / params_.turn_radius_m * t;
+      case LocomotionKind::kTurnInPlace:
+        return params_.heading_rad + turn_sign_ * params_.turn_rate_rps * t;
+      default: return params_.heading_rad;
+    }
+  }
+
+  // gait phase of foot s (0 left, 1 right); stance k is [k, k + duty)
+  double phase(int s, double t) const { return t / stride_s_ + style_.phase0 + 0.5 * s; }
+  double phase_time(int s, double phi) const { return (phi - style_.phase0 - 0.5 * s) * stride_s_; }
+
+  bool stepping() const { return params_.kind != LocomotionKind::kIdle; }
+
+  // forward speed along the facing (negative when walking backward)
+  double forward_speed() const {
+    if (params_.kind == LocomotionKind::kBackward) return -speed_;
+    if (params_.kind == LocomotionKind::kStraight || params_.kind == LocomotionKind::kCurved)
+      return speed_;
+    return 0.0;
+  }
+
+  // --- pelvis: position and rotation angles at time t
+  struct PelvisState {
+    Vector3d p_W;
+    double heading = 0.0;     // path heading (the body's facing)
+    double yaw_osc = 0.0;     // pelvis yaw oscillation about the facing
+    double lateral = 0.0;     // lateral bend into a curve
+  };
+
+  PelvisState pelvis_state(double t) const {
+    PelvisState state;
+    state.heading = path_heading(t);
+    const Vector2d left = left_dir(state.heading);
+    double z = pelvis_z_ref_, sway = 0.0;
+    if (stepping()) {
+      const double phi = phase(0, t) - 0.5 * spec_.duty;  // 0 at left mid-stance
+      const double bob = bob_depth_ * bob_weight(t);
+      z += spec_.bob_high_mid_stance ? -bob : bob;
+      sway = spec_.sway_m * style_.sway * std::cos(2.0 * kPi * phi);
+      const double direction = forward_speed() < 0 ? -1.0 : 1.0;
+      state.yaw_osc = -direction * spec_.yaw_rad * std::cos(2.0 * kPi * phase(0, t));
+    } else {
+      // weight shift (about 5 s per cycle) and breathing (about 4 s per cycle)
+      sway = spec_.sway_m * style_.sway * std::sin(2.0 * kPi * (t / 5.0 + style_.phase0));
+      z += 0.003 * std::sin(2.0 * kPi * t / 4.0);
+    }
+    if (params_.kind == LocomotionKind::kCurved)
+      state.lateral = turn_sign_ * 0.5 * std::atan(speed_ * speed_ / (kGravity * params_.turn_radius_m));
+    const Vector2d xy = path_xy(t) + sway * left;
+    state.p_W = Vector3d(xy.x(), xy.y(), z);
+    return state;
+  }
+
+  // 1 at either foot's landing, 0 half a step later (about mid-stance)
+  double bob_weight(double t) const {
+    return 0.5 * (1.0 + std::cos(4.0 * kPi * phase(0, t)));
+  }
+
+  // anterior pelvic tilt, growing with speed
+  double pelvis_tilt() const { return 4 * kDeg + 3.0 * kDeg * std::abs(forward_speed()); }
+
+  void set_pelvis(Pose& pose, const PelvisState& state) const {
+    JointAngles tilt;
+    tilt.flexion_rad = pelvis_tilt();
+    tilt.twist_rad = state.yaw_osc;
+    pose_set_root(pose, state.p_W, state.heading, tilt);
+  }
+
+  Vector3d hip_position(int s, double t) const {
+    Pose pose = pose_rest();
+    set_pelvis(pose, pelvis_state(t));
+    return pose.p_root + pose.q_local[kPelvis] * character_.skeleton.offsets[s == 0 ? kLeftHip : kRightHip];
+  }
+
+  // --- footsteps
+  // the flat-foot ankle of a footstep from its toe and yaw
+  Vector3d ankle_from_toe(int s, const Vector3d& p_toe, double yaw, double pitch) const {
+    const double l = character_.foot_m[s];
+    const Vector2d f = heading_dir(yaw);
+    return {p_toe.x() - l * std::cos(pitch) * f.x(), p_toe.y() - l * std::cos(pitch) * f.y(),
+            p_toe.z() + l * std::sin(pitch)};
+  }
+
+  // the planned footstep position (no pitch plan) of stance k of foot s
+  Footstep plant(int s, int64_t k) const {
+    const double t_mid = phase_time(s, static_cast<double>(k) + 0.5 * spec_.duty);
+    const double yaw_path = path_heading(t_mid);
+    const double side = s == 0 ? 1.0 : -1.0;
+    Footstep step;
+    step.yaw = yaw_path + side * style_.toe_out_rad;
+    Vector2d xy;
+    if (params_.kind == LocomotionKind::kIdle) {
+      xy = params_.start_xy + side * half_width_ * left_dir(yaw_path);
+    } else {
+      xy = path_xy(t_mid) + side * half_width_ * left_dir(yaw_path);
+    }
+    // toe ahead of the foot's midpoint, midpoint under the hip
+    xy += (character_.foot_m[s] * std::cos(character_.foot_flat_pitch_rad[s]) - plant_back_m_) *
+          heading_dir(step.yaw);
+    step.p_toe_W = Vector3d(xy.x(), xy.y(), character_.toe_height_m);
+    return step;
+  }
+
+  // smallest extra pitch (0..kMaxPitch - flat) that keeps the ankle within plan reach of the hip
+  double required_pitch(int s, const Footstep& step, const Vector3d& p_hip,
+                        double reach_frac = kPlanReach) const {
+    const double flat = character_.foot_flat_pitch_rad[s];
+    const double reach = reach_frac * leg_m_;
+    const auto ok = [&](double extra) {
+      return (ankle_from_toe(s, step.p_toe_W, step.yaw, flat + extra) - p_hip).norm() <= reach;
+    };
+    if (ok(0.0)) return 0.0;
+    const double max_extra = kMaxPitch - flat;
+    double lo = 0.0, hi = -1.0;
+    for (int i = 1; i <= 30; ++i) {
+      const double e = max_extra * i / 30.0;
+      if (ok(e)) { hi = e; break; }
+      lo = e;
+    }
+    if (hi < 0.0) return max_extra;
+    for (int i = 0; i < 30; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (ok(mid) ? hi : lo) = mid;
+    }
+    return hi;
+  }
+
+  // the toe and foot yaw during the swing from footstep prev to next, u in [0, 1]
+  Footstep swing_toe(const Footstep& prev, const Footstep& next, double u) const {
+    constexpr double kLiftDelay = 0.05;  // the toe rises before it moves forward
+    constexpr double kArrive = 0.95;     // ... and is over its footstep before it comes down
+    const double w = s5((u - kLiftDelay) / (kArrive - kLiftDelay));
+    const double rise = s5(u / 0.3) * s5((1.0 - u) / 0.45);
+    Footstep toe;
+    toe.p_toe_W = prev.p_toe_W + w * (next.p_toe_W - prev.p_toe_W);
+    toe.p_toe_W.z() = character_.toe_height_m +
+                      spec_.clearance_m * style_.clearance * params_.height_factor * rise;
+    toe.yaw = prev.yaw + s5(u) * wrap_angle(next.yaw - prev.yaw);
+    return toe;
+  }
+
+  const Footstep& footstep(int s, int64_t k) {
+    auto it = steps_[s].find(k);
+    if (it != steps_[s].end()) return it->second;
+    Footstep step = plant(s, k);
+    if (stepping()) {
+      // pitch plan: landing roll decays over [0, kRollSplit), heel-off rises over (kRollSplit, 1]
+      const double max_extra = kMaxPitch - character_.foot_flat_pitch_rad[s];
+      double land = 0.0, off = spec_.heel_off_rad;
+      constexpr int kSamples = 40;
+      for (int i = 0; i <= kSamples; ++i) {
+        const double u = static_cast<double>(i) / kSamples;
+        const double t = phase_time(s, static_cast<double>(k) + u * spec_.duty);
+        // at toe-off the knee is already bent (slack for the early swing)
+        const double need =
+            required_pitch(s, step, hip_position(s, t), i == kSamples ? kToeOffReach : kPlanReach);
+        if (need <= 0.0) continue;
+        if (u < kRollSplit) {
+          const double w = 1.0 - s5(u / kRollSplit);
+          land = std::max(land, w > 1e-3 ? need / w : max_extra);
+        } else {
+          const double w = s5((u - kRollSplit) / (1.0 - kRollSplit));
+          off = std::max(off, w > 1e-3 ? need / w : max_extra);
+        }
+      }
+      step.pitch_land = std::min(land, max_extra);
+      step.pitch_off = std::min(off, max_extra);
+    }
+    return steps_[s].emplace(k, step).first->second;
+  }
+
+  // horizontal distance and height difference from the hip to the flat ankle of a footstep
+  void hip_to_flat_ankle(int s, const Footstep& step, double t, double& horizontal,
+                         double& hip_rel_z) const {
+    const Vector3d ankle =
+        ankle_from_toe(s, step.p_toe_W, step.yaw, character_.foot_flat_pitch_rad[s]);
+    const Vector3d hip = hip_position(s, t);
+    horizontal = (ankle - hip).head<2>().norm();
+    hip_rel_z = hip.z() - pelvis_state(t).p_W.z();
+  }
+
+  // pelvis height: the stance leg at height_frac of its length at mid-stance; walking bobs down
+  // in double support as deep as the front foot needs (flat-foot landing), running rises in
+  // flight no higher than touch-down and lift-off allow
+  void fit_pelvis_height() {
+    pelvis_z_ref_ = 0.0;
+    bob_depth_ = 0.0;
+    const double ankle_z = character_.ankle_height_m;
+    const double mid_reach = spec_.height_frac * leg_m_;
+    const double reach = kLandReach * leg_m_;
+    const auto allowed = [&](double horizontal, double r) {
+      return ankle_z + std::sqrt(std::max(r * r - horizontal * horizontal, 0.0));
+    };
+    const int64_t k_end = static_cast<int64_t>(std::ceil(params_.duration_s / stride_s_)) + 2;
+    double z_ref = 1e9;
+    if (!stepping()) {
+      for (int s = 0; s < 2; ++s)
+        for (double t = 0.0; t <= params_.duration_s + 0.05; t += 0.05) {
+          double h = 0.0, rel = 0.0;
+          hip_to_flat_ankle(s, plant(s, 0), t, h, rel);
+          z_ref = std::min(z_ref, allowed(h, mid_reach) - rel - pelvis_state(t).p_W.z());
+        }
+      pelvis_z_ref_ = z_ref;
+      return;
+    }
+    for (int s = 0; s < 2; ++s)
+      for (int64_t k = -2; k <= k_end; ++k) {
+        const double t = phase_time(s, static_cast<double>(k) + 0.5 * spec_.duty);
+        double h = 0.0, rel = 0.0;
+        hip_to_flat_ankle(s, plant(s, k), t, h, rel);
+        z_ref = std::min(z_ref, allowed(h, mid_reach) - rel);
+      }
+    pelvis_z_ref_ = z_ref;
+    double bob = spec_.bob_m * style_.bob;
+    double bob_cap = 1e9;
+    for (int s = 0; s < 2; ++s)
+      for (int64_t k = -2; k <= k_end; ++k) {
+        const Footstep step = plant(s, k);
+        for (double u : {0.0, 1.0}) {
+          const double t = phase_time(s, static_cast<double>(k) + u * spec_.duty);
+          const Vector3d d = ankle_from_toe(s, step.p_toe_W, step.yaw,
+                                            character_.foot_flat_pitch_rad[s]) -
+                             hip_position(s, t);
+          if (d.head<2>().dot(heading_dir(path_heading(t))) < -0.1 * params_.height_factor)
+            continue;  // a rear foot: heel-off and toe-first landing handle it
+          double h = 0.0, rel = 0.0;
+          hip_to_flat_ankle(s, step, t, h, rel);
+          const double w = bob_weight(t);
+          if (w < 0.05) continue;
+          const double excess = z_ref + rel - allowed(h, reach);  // > 0: must come down
+          if (spec_.bob_high_mid_stance)
+            bob = std::max(bob, excess / w);
+          else
+            bob_cap = std::min(bob_cap, -excess / w);
+        }
+      }
+    bob_depth_ = std::clamp(std::min(bob, bob_cap), 0.0, 0.12 * params_.height_factor);
+  }
+
+  // --- foot state at time t: toe and ankle targets and foot yaw
+  // returns true in stance
+  bool foot_state(int s, double t, Vector3d& p_toe, Vector3d& p_ankle, double& yaw) {
+    const double flat = character_.foot_flat_pitch_rad[s];
+    if (!stepping()) {
+      const Footstep& step = footstep(s, 0);
+      p_toe = step.p_toe_W;
+      yaw = step.yaw;
+      p_ankle = ankle_from_toe(s, p_toe, yaw, flat);
+      return true;
+    }
+    const double phi = phase(s, t);
+    const int64_t k = static_cast<int64_t>(std::floor(phi));
+    const double frac = phi - static_cast<double>(k);
+    const Footstep& step = footstep(s, k);
+    double pitch = flat;
+    if (frac < spec_.duty) {
+      // stance: the toe is planted exactly
+      const double u = frac / spec_.duty;
+      p_toe = step.p_toe_W;
+      yaw = step.yaw;
+      pitch += step.pitch_land * (1.0 - s5(u / kRollSplit)) +
+               step.pitch_off * s5((u - kRollSplit) / (1.0 - kRollSplit));
+    } else {
+      // swing: a smooth arc to the next footstep
+      const Footstep next = footstep(s, k + 1);  // copy: the map may grow
+      const Footstep& prev = footstep(s, k);
+      const double u = (frac - spec_.duty) / (1.0 - spec_.duty);
+      const Footstep toe = swing_toe(prev, next, u);
+      p_toe = toe.p_toe_W;
+      yaw = toe.yaw;
+      pitch += prev.pitch_off * (1.0 - s5(u / 0.8)) + next.pitch_land * s5((u - 0.4) / 0.6) -
+               spec_.dorsi_rad * bump3(u);
+    }
+    p_ankle = ankle_from_toe(s, p_toe, yaw, pitch);
+    return frac < spec_.duty;
+  }
+
+  // --- pelvis, spine, neck and arms at time t (legs are left for IK)
+  Pose upper_body_pose(double t) const {
+    Pose pose = pose_rest();
+    const PelvisState state = pelvis_state(t);
+    set_pelvis(pose, state);
+
+    // torso: lean with speed, counter-rotation, lean into curves, breathing
+    const double lean = spec_.lean_per_mps * forward_speed() + style_.lean_rad + 2 * kDeg;
+    const double breath = 0.012 * std::sin(2.0 * kPi * t / 4.0);
+    for (int j : {kSpine1, kSpine2, kSpine3}) {
+      JointAngles a;
+      a.flexion_rad = (lean - pelvis_tilt()) / 3.0 + (j == kSpine3 ? -breath : 0.0);
+      a.abduction_rad = state.lateral / 3.0;
+      a.twist_rad = -0.5 * state.yaw_osc;
+      pose_set_angles(pose, j, a);
+    }
+    JointAngles neck;
+    neck.flexion_rad = -0.8 * lean + 3 * kDeg;
+    neck.abduction_rad = -0.6 * state.lateral;
+    neck.twist_rad = 0.5 * state.yaw_osc;
+    pose_set_angles(pose, kNeck, neck);
+
+    // arms: each shoulder swings with the opposite leg
+    const double direction = forward_speed() < 0 ? -1.0 : 1.0;
+    const double swing = spec_.arm_swing_rad * style_.arm_swing;
+    for (int s = 0; s < 2; ++s) {
+      const double opposite = stepping() ? std::cos(2.0 * kPi * phase(1 - s, t) - 0.35) : 0.0;
+      JointAngles shoulder;
+      shoulder.flexion_rad = direction * swing * opposite + 2 * kDeg;
+      shoulder.abduction_rad = 7 * kDeg + 0.05 * spec_.elbow_rad;
+      pose_set_angles(pose, s == 0 ? kLeftShoulder : kRightShoulder, shoulder);
+      JointAngles elbow;
+      elbow.flexion_rad = spec_.elbow_rad + style_.elbow_rad + 0.4 * swing * (1.0 + opposite) * 0.5;
+      pose_set_angles(pose, s == 0 ? kLeftElbow : kRightElbow, elbow);
+      JointAngles collar;
+      collar.flexion_rad = 0.15 * direction * swing * opposite;
+      pose_set_angles(pose, s == 0 ? kLeftCollar : kRightCollar, collar);
+    }
+    return pose;
+  }
+
+  LocomotionParams params_;
+  GaitStyle style_;
+  Character character_;
+  GaitSpec spec_;
+  double speed_ = 0.0;        // m/s along the path
+  double step_ = 0.0;         // step length, metres
+  double stride_s_ = 1.0;     // stride period, seconds
+  double turn_sign_ = 1.0;    // +1 counter-clockwise
+  double half_width_ = 0.1;   // lateral foot offset, metres
+  double leg_m_ = 0.8;        // shorter leg's hip -> ankle length
+  double plant_back_m_ = 0.0; // ankle behind the hip at mid-stance, metres
+  double pelvis_z_ref_ = 0.9;  // pelvis height at mid-stance, metres
+  double bob_depth_ = 0.0;     // pelvis bob peak to peak, metres
+  std::map<int64_t, Footstep> steps_[2];
+};
+
+void validate(const LocomotionParams& p) {
+  const auto bad = [](const std::string& what) { fail("locomotion", what); };
+  if (!(p.duration_s >= 0.5 && p.duration_s <= 60.0)) bad("duration_s must be in [0.5, 60]");
+  if (!(p.fps > 0.0 && p.fps <= 240.0)) bad("fps must be in (0, 240]");
+  if (!(p.speed_mps >= 0.0 && p.speed_mps <= 8.0)) bad("speed_mps must be in [0, 8]");
+  if (!(p.step_length_m >= 0.0 && p.step_length_m <= 2.0)) bad("step_length_m must be in [0, 2]");
+  if (p.kind == LocomotionKind::kCurved && !(p.turn_radius_m >= 1.0))
+    bad("turn_radius_m must be >= 1");
+  if (p.kind == LocomotionKind::kTurnInPlace &&
+      !(std::abs(p.turn_rate_rps) > 0.0 && std::abs(p.turn_rate_rps) <= 3.0))
+    bad("turn_rate_rps must be in (0, 3]");
+}
+
+}  // namespace
+
+double locomotion_default_speed(LocomotionKind kind, Gait gait) {
+  switch (kind) {
+    case LocomotionKind::kBackward: return 0.9;
+    case LocomotionKind::kSideways: return 0.5;
+    case LocomotionKind::kTurnInPlace: case LocomotionKind::kIdle: return 0.0;
+    default: break;
+  }
+  return gait == Gait::kWalk ? 1.35 : gait == Gait::kJog ? 2.5 : 3.7;
+}
+
+double locomotion_default_step_length(LocomotionKind kind, Gait gait, double speed_mps) {
+  double base_m = 0.56, base_speed = 1.35;
+  switch (kind) {
+    case LocomotionKind::kBackward: base_m = 0.45, base_speed = 0.9; break;
+    case LocomotionKind::kSideways: base_m = 0.25, base_speed = 0.5; break;
+    case LocomotionKind::kTurnInPlace: case LocomotionKind::kIdle: return 0.0;
+    default:
+      if (gait == Gait::kJog) base_m = 0.8, base_speed = 2.5;
+      if (gait == Gait::kRun) base_m = 1.05, base_speed = 3.7;
+  }
+  // cadence and step length both grow with speed
+  return base_m * std::sqrt(std::max(speed_mps, 0.1) / base_speed);
+}
+
+GaitStyle gait_style_sample(nn::Rng& rng) {
+  GaitStyle style;
+  style.phase0 = rng.uniform();
+  style.stance_width_m = rng.uniform(-0.015f, 0.02f);
+  style.toe_out_rad = rng.uniform(0.f, 10.f) * kDeg;
+  style.arm_swing = rng.uniform(0.7f, 1.3f);
+  style.bob = rng.uniform(0.7f, 1.2f);
+  style.sway = rng.uniform(0.6f, 1.3f);
+  style.lean_rad = rng.uniform(-2.f, 3.f) * kDeg;
+  style.clearance = rng.uniform(0.85f, 1.2f);
+  style.elbow_rad = rng.uniform(-5.f, 15.f) * kDeg;
+  return style;
+}
+
+LocomotionParams locomotion_sample_params(LocomotionKind kind, Gait gait, nn::Rng& rng) {
+  LocomotionParams p;
+  p.kind = kind;
+  p.gait = gait;
+  const double v = locomotion_default_speed(kind, gait);
+  p.speed_mps = v * rng.uniform(0.85f, 1.15f);
+  p.turn_radius_m = rng.uniform(2.f, 6.f) * (gait == Gait::kWalk ? 1.0 : 1.5);
+  p.turn_left = rng.below(2) == 0;
+  p.move_left = rng.below(2) == 0;
+  p.turn_rate_rps = rng.uniform(0.6f, 1.5f);
+  p.duration_s = rng.uniform(2.f, 10.f);
+  p.height_factor = rng.uniform(0.88f, 1.12f);
+  p.heading_rad = rng.uniform(-static_cast<float>(kPi), static_cast<float>(kPi));
+  p.start_xy = Vector2d(rng.uniform(-2.f, 2.f), rng.uniform(-2.f, 2.f));
+  return p;
+}
+
+LocomotionResult locomotion_synthesize(const LocomotionParams& params, const GaitStyle& style) {
+  validate(params);
+  return Synthesizer(params, style).run();
+}
+
+LocomotionResult locomotion_generate(const LocomotionParams& params, nn::Rng& rng) {
+  return locomotion_synthesize(params, gait_style_sample(rng));
+}
+
+}  // namespace umf::corpus

@@ -1,0 +1,341 @@
+// Tests for corpus/locomotion: physical validity of every locomotion kind over several seeds
+// (bone lengths, ground, planted-foot slide, GMD-style skating, jerk, joint ranges), the requested
+// speed and direction, curved-path heading, determinism, and a comparison with a real CMU clip.
+//
+// Metrics as computed here (fps = frames per second, p = joint positions in W):
+//   planted slide   mean horizontal displacement per frame of the toe joints (left_foot,
+//                   right_foot) over frame pairs where the joint is within 1 cm of its lowest
+//                   height in the clip in both frames (the clip's own contact height: 0.035 m
+//                   for the rig's toes, about 0 for a grounded capture), metres per frame
+//   skating ratio   GMD: toe joints 10/11, frame pairs with height < 5 cm in both frames and
+//                   horizontal speed > 0.5 m/s, also > 0.5 m/s after 5-frame smoothing; the
+//                   fraction of all (foot, frame pair) samples
+//   jerk            mean over frames and joints of |third difference| * fps^3, m/s^3
+#include "umf/generator/corpus/locomotion.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+
+#include "test_paths.h"
+#include "umf/motion/error.h"
+#include "umf/motion/importers.h"
+
+namespace umf::corpus {
+namespace {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+// Mean jerk bounds, m/s^3 (see Metrics). Measured (seeds 1..3, worst): walk 220, jog 366, run 696,
+// backward 149, sideways 95, turn in place 35, idle 0; the real CMU 01_01 clip (mostly slow
+// playground moves, not a walk): 166. The swing leg dominates (a 0.4 s swing over a metre with
+// quintic profiles); jerk grows with the cube of the gait frequency.
+double jerk_bound(Gait gait) { return gait == Gait::kWalk ? 300.0 : gait == Gait::kJog ? 450.0 : 800.0; }
+
+struct Metrics {
+  double bone_dev_m = 0;       // max |bone length - skeleton's|
+  double lowest_z_m = 0;       // lowest joint over the clip
+  double slide_mm = 0;         // planted slide, mm per frame
+  int64_t planted_pairs = 0;   // frame pairs counted in slide_mm
+  double skating = 0;          // skating ratio
+  double jerk = 0;             // mean jerk, m/s^3
+};
+
+Metrics measure(const Motion& m, const Skeleton* skeleton) {
+  Metrics out;
+  const int64_t T = m.num_frames();
+  const double fps = m.fps;
+  out.lowest_z_m = motion_lowest_z(m);
+  if (skeleton != nullptr) {
+    for (int64_t t = 0; t < T; ++t)
+      for (int j = 1; j < kNumJoints; ++j)
+        out.bone_dev_m = std::max(out.bone_dev_m, std::abs((m.joint_d(t, j) - m.joint_d(t, kParents[j])).norm() -
+                                                           skeleton->offsets[j].norm()));
+  }
+  double slide_sum = 0.0;
+  int64_t skate = 0, samples = 0;
+  for (int j : {kLeftFoot, kRightFoot}) {
+    double floor_z = std::numeric_limits<double>::infinity();
+    for (int64_t t = 0; t < T; ++t) floor_z = std::min(floor_z, m.joint_d(t, j).z());
+    std::vector<double> speed(T > 1 ? T - 1 : 0);
+    for (int64_t t = 0; t + 1 < T; ++t)
+      speed[t] = (m.joint_d(t + 1, j) - m.joint_d(t, j)).head<2>().norm() * fps;
+    for (int64_t t = 0; t + 1 < T; ++t) {
+      const double z0 = m.joint_d(t, j).z(), z1 = m.joint_d(t + 1, j).z();
+      if (z0 - floor_z < 0.01 && z1 - floor_z < 0.01) {
+        slide_sum += speed[t] / fps;
+        ++out.planted_pairs;
+      }
+      double smooth = 0.0;
+      int n = 0;
+      for (int64_t u = std::max<int64_t>(0, t - 2); u <= std::min<int64_t>(T - 2, t + 2); ++u)
+        smooth += speed[u], ++n;
+      smooth /= n;
+      if (z0 < 0.05 && z1 < 0.05 && speed[t] > 0.5 && smooth > 0.5) ++skate;
+      ++samples;
+    }
+  }
+  out.slide_mm = out.planted_pairs > 0 ? 1000.0 * slide_sum / out.planted_pairs : 0.0;
+  out.skating = samples > 0 ? static_cast<double>(skate) / samples : 0.0;
+  double jerk_sum = 0.0;
+  int64_t jerk_n = 0;
+  for (int64_t t = 0; t + 3 < T; ++t)
+    for (int j = 0; j < kNumJoints; ++j) {
+      const Vector3d d3 = m.joint_d(t + 3, j) - 3.0 * m.joint_d(t + 2, j) +
+                          3.0 * m.joint_d(t + 1, j) - m.joint_d(t, j);
+      jerk_sum += d3.norm() * fps * fps * fps;
+      ++jerk_n;
+    }
+  out.jerk = jerk_n > 0 ? jerk_sum / jerk_n : 0.0;
+  return out;
+}
+
+// facing direction (yaw) of frame t from hips and shoulders
+double facing_yaw(const Motion& m, int64_t t) {
+  const Vector3d across = (m.joint_d(t, kRightHip) - m.joint_d(t, kLeftHip)) +
+                          (m.joint_d(t, kRightShoulder) - m.joint_d(t, kLeftShoulder));
+  const Vector3d forward = Vector3d::UnitZ().cross(across);
+  return std::atan2(forward.y(), forward.x());
+}
+
+struct Case {
+  const char* name;
+  LocomotionKind kind;
+  Gait gait;
+};
+
+const Case kCases[] = {
+    {"walk", LocomotionKind::kStraight, Gait::kWalk},
+    {"jog", LocomotionKind::kStraight, Gait::kJog},
+    {"run", LocomotionKind::kStraight, Gait::kRun},
+    {"curved walk", LocomotionKind::kCurved, Gait::kWalk},
+    {"curved run", LocomotionKind::kCurved, Gait::kRun},
+    {"backward", LocomotionKind::kBackward, Gait::kWalk},
+    {"sideways", LocomotionKind::kSideways, Gait::kWalk},
+    {"turn in place", LocomotionKind::kTurnInPlace, Gait::kWalk},
+    {"idle", LocomotionKind::kIdle, Gait::kWalk},
+};
+
+constexpr uint64_t kSeeds[] = {1, 2, 3};
+
+LocomotionParams sample(const Case& c, uint64_t seed, nn::Rng& rng) {
+  rng.reseed(seed);
+  LocomotionParams p = locomotion_sample_params(c.kind, c.gait, rng);
+  p.duration_s = std::min(p.duration_s, 6.0);  // keeps the test fast
+  return p;
+}
+
+TEST(CorpusLocomotionTest, EveryKindIsPhysicallyValid) {
+  std::printf("%-14s %9s %9s %9s %8s %9s %8s %6s\n", "kind", "bone_m", "lowest_m", "slide_mm",
+              "skating", "jerk", "speed%", "clamp");
+  for (const Case& c : kCases) {
+    Metrics worst;
+    worst.lowest_z_m = 1e9;
+    double worst_speed_err = 0.0;
+    int clamped = 0;
+    for (uint64_t seed : kSeeds) {
+      nn::Rng rng(0);
+      const LocomotionParams p = sample(c, seed, rng);
+      const LocomotionResult r = locomotion_generate(p, rng);
+      const Motion& m = r.motion;
+      SCOPED_TRACE(std::string(c.name) + " seed " + std::to_string(seed));
+      ASSERT_EQ(m.num_frames(), std::llround(p.duration_s * 30.0) + 1);
+      const Metrics k = measure(m, &r.character.skeleton);
+      EXPECT_LE(k.bone_dev_m, 1e-4);
+      EXPECT_GE(k.lowest_z_m, 0.0);
+      EXPECT_LE(k.slide_mm, 2.0);
+      EXPECT_LE(k.skating, 0.05);
+      EXPECT_LE(k.jerk, jerk_bound(c.gait));
+      EXPECT_EQ(r.ik_clamped, 0);
+      clamped += r.ik_clamped;
+      for (size_t t = 0; t < r.poses.size(); ++t) {
+        const std::vector<int> v = pose_range_violations(r.poses[t]);
+        EXPECT_TRUE(v.empty()) << "frame " << t << " joint " << (v.empty() ? -1 : v[0]);
+        if (!v.empty()) break;
+      }
+      // speed and direction of travel (pelvis ground displacement)
+      const int64_t T = m.num_frames();
+      const Vector2d d = (m.joint_d(T - 1, kPelvis) - m.joint_d(0, kPelvis)).head<2>();
+      const double dur = m.duration_s();
+      const Vector2d facing(std::cos(p.heading_rad), std::sin(p.heading_rad));
+      const Vector2d left(-facing.y(), facing.x());
+      double speed_err = 0.0;
+      switch (c.kind) {
+        case LocomotionKind::kStraight:
+          speed_err = d.dot(facing) / dur / p.speed_mps - 1.0;
+          EXPECT_NEAR(d.dot(left), 0.0, 0.06);
+          break;
+        case LocomotionKind::kBackward:
+          EXPECT_LT(d.dot(facing), 0.0);
+          speed_err = -d.dot(facing) / dur / p.speed_mps - 1.0;
+          EXPECT_NEAR(d.dot(left), 0.0, 0.06);
+          break;
+        case LocomotionKind::kSideways:
+          speed_err = (p.move_left ? 1.0 : -1.0) * d.dot(left) / dur / p.speed_mps - 1.0;
+          EXPECT_NEAR(d.dot(facing), 0.0, 0.05);
+          break;
+        case LocomotionKind::kCurved: {
+          // the chord of the circle, and the heading turned by speed / radius
+          // the pelvis stays on the circle and goes round it at speed / radius
+          const double turn = p.speed_mps / p.turn_radius_m * dur;
+          const double sign = p.turn_left ? 1.0 : -1.0;
+          const Vector2d centre = p.start_xy + sign * p.turn_radius_m * left;
+          double around = 0.0;
+          for (int64_t t = 0; t < T; ++t) {
+            const Vector2d r = m.joint_d(t, kPelvis).head<2>() - centre;
+            EXPECT_NEAR(r.norm(), p.turn_radius_m, 0.06);
+            if (t == 0) continue;
+            const Vector2d r0 = m.joint_d(t - 1, kPelvis).head<2>() - centre;
+            around += std::atan2(r0.x() * r.y() - r0.y() * r.x(), r0.dot(r));
+          }
+          speed_err = sign * around / turn - 1.0;
+          double turned = 0.0;
+          for (int64_t t = 1; t < T; ++t)
+            turned += std::remainder(facing_yaw(m, t) - facing_yaw(m, t - 1), 2.0 * 3.14159265358979);
+          EXPECT_NEAR(turned, (p.turn_left ? 1.0 : -1.0) * turn, 0.15);
+          break;
+        }
+        case LocomotionKind::kTurnInPlace: {
+          EXPECT_LT(d.norm(), 0.08);
+          double turned = 0.0;
+          for (int64_t t = 1; t < T; ++t)
+            turned += std::remainder(facing_yaw(m, t) - facing_yaw(m, t - 1), 2.0 * 3.14159265358979);
+          EXPECT_NEAR(turned, (p.turn_left ? 1.0 : -1.0) * p.turn_rate_rps * dur, 0.15);
+          break;
+        }
+        case LocomotionKind::kIdle:
+          EXPECT_LT(d.norm(), 0.06);
+          break;
+      }
+      EXPECT_LE(std::abs(speed_err), 0.10);
+      worst.bone_dev_m = std::max(worst.bone_dev_m, k.bone_dev_m);
+      worst.lowest_z_m = std::min(worst.lowest_z_m, k.lowest_z_m);
+      worst.slide_mm = std::max(worst.slide_mm, k.slide_mm);
+      worst.skating = std::max(worst.skating, k.skating);
+      worst.jerk = std::max(worst.jerk, k.jerk);
+      worst_speed_err = std::max(worst_speed_err, std::abs(speed_err));
+    }
+    std::printf("%-14s %9.2e %9.4f %9.3f %8.4f %9.1f %8.2f %6d\n", c.name, worst.bone_dev_m,
+                worst.lowest_z_m, worst.slide_mm, worst.skating, worst.jerk,
+                100.0 * worst_speed_err, clamped);
+  }
+}
+
+TEST(CorpusLocomotionTest, ToesStayLowInStanceAndEarlySwing) {
+  nn::Rng rng(4);
+  LocomotionParams p;
+  p.duration_s = 4.0;
+  const LocomotionResult r = locomotion_generate(p, rng);
+  const Motion& m = r.motion;
+  double max_toe = 0.0, max_ankle = 0.0;
+  for (int64_t t = 0; t < m.num_frames(); ++t) {
+    max_toe = std::max(max_toe, m.joint_d(t, kLeftFoot).z());
+    max_ankle = std::max(max_ankle, m.joint_d(t, kLeftAnkle).z());
+  }
+  // walking clearance: the toe rises by 5..12 cm at most, the ankle stays below 30 cm
+  EXPECT_GT(max_toe - kToeHeight_m, 0.05);
+  EXPECT_LT(max_toe - kToeHeight_m, 0.12);
+  EXPECT_LT(max_ankle, 0.30);
+}
+
+TEST(CorpusLocomotionTest, RunHasAFlightPhaseAndWalkHasDoubleSupport) {
+  for (Gait gait : {Gait::kWalk, Gait::kRun}) {
+    nn::Rng rng(9);
+    LocomotionParams p;
+    p.gait = gait;
+    p.duration_s = 3.0;
+    const Motion m = locomotion_generate(p, rng).motion;
+    int flight = 0, double_support = 0;
+    for (int64_t t = 0; t < m.num_frames(); ++t) {
+      const bool l = m.joint_d(t, kLeftFoot).z() < kToeHeight_m + 0.005;
+      const bool r = m.joint_d(t, kRightFoot).z() < kToeHeight_m + 0.005;
+      flight += !l && !r;
+      double_support += l && r;
+    }
+    if (gait == Gait::kRun) {
+      EXPECT_GT(flight, 5);
+      EXPECT_EQ(double_support, 0);
+    } else {
+      EXPECT_EQ(flight, 0);
+      EXPECT_GT(double_support, 5);
+    }
+  }
+}
+
+TEST(CorpusLocomotionTest, ArmsSwingOppositeToLegs) {
+  nn::Rng rng(2);
+  LocomotionParams p;
+  p.duration_s = 4.0;
+  const Motion m = locomotion_generate(p, rng).motion;
+  // correlation of (left wrist - right wrist) and (left ankle - right ankle) along the facing
+  double sum = 0.0, norm_a = 0.0, norm_b = 0.0;
+  for (int64_t t = 0; t < m.num_frames(); ++t) {
+    const double a = m.joint_d(t, kLeftWrist).x() - m.joint_d(t, kRightWrist).x();
+    const double b = m.joint_d(t, kLeftAnkle).x() - m.joint_d(t, kRightAnkle).x();
+    sum += a * b, norm_a += a * a, norm_b += b * b;
+  }
+  EXPECT_LT(sum / std::sqrt(norm_a * norm_b), -0.5);
+}
+
+TEST(CorpusLocomotionTest, TorsoLeansWithSpeed) {
+  double lean_walk = 0.0, lean_run = 0.0;
+  for (Gait gait : {Gait::kWalk, Gait::kRun}) {
+    nn::Rng rng(1);
+    LocomotionParams p;
+    p.gait = gait;
+    p.duration_s = 2.0;
+    const Motion m = locomotion_generate(p, rng).motion;
+    double lean = 0.0;
+    for (int64_t t = 0; t < m.num_frames(); ++t) {
+      const Vector3d d = m.joint_d(t, kNeck) - m.joint_d(t, kPelvis);
+      lean += std::atan2(d.x(), d.z());
+    }
+    (gait == Gait::kWalk ? lean_walk : lean_run) = lean / m.num_frames();
+  }
+  EXPECT_GT(lean_run, lean_walk + 0.05);
+}
+
+TEST(CorpusLocomotionTest, SameSeedSameBitsDifferentSeedDifferentMotion) {
+  const auto make = [](uint64_t seed) {
+    nn::Rng rng(seed);
+    const LocomotionParams p = locomotion_sample_params(LocomotionKind::kCurved, Gait::kJog, rng);
+    return locomotion_generate(p, rng).motion;
+  };
+  const Motion a = make(17), b = make(17), c = make(18);
+  ASSERT_EQ(a.p_W.size(), b.p_W.size());
+  EXPECT_EQ(std::memcmp(a.p_W.data(), b.p_W.data(), a.p_W.size() * sizeof(float)), 0);
+  EXPECT_TRUE(a.p_W.size() != c.p_W.size() ||
+              std::memcmp(a.p_W.data(), c.p_W.data(), a.p_W.size() * sizeof(float)) != 0);
+}
+
+TEST(CorpusLocomotionTest, RejectsBadParams) {
+  LocomotionParams p;
+  p.duration_s = 0.0;
+  EXPECT_THROW(locomotion_synthesize(p, GaitStyle{}), Error);
+  p = LocomotionParams{};
+  p.height_factor = 2.0;
+  EXPECT_THROW(locomotion_synthesize(p, GaitStyle{}), Error);
+  p = LocomotionParams{};
+  p.kind = LocomotionKind::kCurved;
+  p.turn_radius_m = 0.2;
+  EXPECT_THROW(locomotion_synthesize(p, GaitStyle{}), Error);
+}
+
+// Reference figures of real motion (printed next to ours; the CMU clip must meet the jerk bound
+// with a wide margin for the bound to mean anything).
+TEST(CorpusLocomotionTest, CmuReferenceFigures) {
+  if (!std::filesystem::exists(test::kCmuBvh)) GTEST_SKIP() << "no CMU clip";
+  const Scene scene = import_bvh(test::kCmuBvh, {});
+  const Metrics k = measure(scene.people[0], nullptr);
+  std::printf("CMU 01_01: slide %.3f mm/frame (%lld pairs), skating %.4f, jerk %.1f m/s^3\n",
+              k.slide_mm, static_cast<long long>(k.planted_pairs), k.skating, k.jerk);
+  EXPECT_GT(k.jerk, 0.0);
+}
+
+}  // namespace
+}  // namespace umf::corpus
