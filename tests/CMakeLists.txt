@@ -8,7 +8,8 @@ function(umf_add_module_tests module)
   endif()
   add_executable(umf_${module}_tests ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/common/test_paths.cpp
                                      ${CMAKE_CURRENT_SOURCE_DIR}/common/python.cpp
-                                     ${CMAKE_CURRENT_SOURCE_DIR}/common/fixtures.cpp)
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/common/fixtures.cpp
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/common/cli_run.cpp)
   target_include_directories(umf_${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
   target_link_libraries(umf_${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_compile_definitions(umf_${module}_tests PRIVATE

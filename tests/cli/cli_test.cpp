@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "python.h"
+#include "cli_run.h"
 #include "test_paths.h"
 #include "umf/motion/npy.h"
 #include "umf/motion/scene_io.h"
@@ -19,29 +20,9 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-RunResult run_umf(const std::string& args, const fs::path& dir) {
-  const std::string cmd = test::cli_path().string() + " " + args + " >" + (dir / "stdout").string() +
-                          " 2>" + (dir / "stderr").string();
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(dir / "stdout");
-  r.err = slurp(dir / "stderr");
-  return r;
-}
+using test::RunResult;
+using test::run_umf;
+using test::slurp;
 
 void write_bytes(const fs::path& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);

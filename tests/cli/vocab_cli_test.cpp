@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "cli_run.h"
 #include "test_paths.h"
 
 namespace umf {
@@ -16,30 +17,8 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 namespace fs = std::filesystem;
 
-struct VocabRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Runs `env umf args` in a shell (args are shell words: quote text yourself).
-VocabRun run_vocab(const std::string& args, const fs::path& dir, const std::string& env = "") {
-  const std::string cmd = env + (env.empty() ? "" : " ") + test::cli_path().string() + " " + args +
-                          " >" + (dir / "stdout").string() + " 2>" + (dir / "stderr").string();
-  const int status = std::system(cmd.c_str());
-  VocabRun r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp_file(dir / "stdout");
-  r.err = slurp_file(dir / "stderr");
-  return r;
-}
+using test::run_umf;
+using test::slurp;
 
 fs::path write_file(const fs::path& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
@@ -58,7 +37,7 @@ TEST(VocabCliTest, BuildsFromWinkJsonWithAWordList) {
   const fs::path json = write_file(dir / "tiny.json", kTinyWink);
   const fs::path list = write_file(dir / "list.txt", "# extra\ncartwheel\nbackflip\n");
   const fs::path out = dir / "sub" / "tiny.vocab";
-  VocabRun r = run_vocab("vocab build --embeddings " + json.string() + " --size 3 --words " +
+  test::RunResult r = run_umf("vocab build --embeddings " + json.string() + " --size 3 --words " +
                              list.string() + " --dtype f32 --out " + out.string(),
                          dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -72,21 +51,21 @@ TEST(VocabCliTest, BuildsFromWinkJsonWithAWordList) {
   EXPECT_THAT(r.err,
               HasSubstr("warning: " + list.string() + ": 'backflip' is not in the embeddings"));
 
-  r = run_vocab("vocab info --vocab " + out.string(), dir);
+  r = run_umf("vocab info --vocab " + out.string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("words      4"));
   EXPECT_THAT(r.out, HasSubstr("dims       3"));
   EXPECT_THAT(r.out, HasSubstr("dtype      f32"));
   EXPECT_THAT(r.out, HasSubstr("first      the , walks cartwheel"));
 
-  EXPECT_EQ(run_vocab("vocab check 'The cartwheel, walks' --vocab " + out.string(), dir).exit_code,
+  EXPECT_EQ(run_umf("vocab check 'The cartwheel, walks' --vocab " + out.string(), dir).exit_code,
             0);
-  r = run_vocab("vocab check 'the person walks' --vocab " + out.string(), dir);
+  r = run_umf("vocab check 'the person walks' --vocab " + out.string(), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("the <unk:person> walks"));
 
   // f16 by default, and no list
-  r = run_vocab(
+  r = run_umf(
       "vocab build --embeddings " + json.string() + " --out " + (dir / "all.vocab").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("words      5 (5 most frequent, 0 added from the list, 0 aliases)"));
@@ -97,14 +76,14 @@ TEST(VocabCliTest, BuildsFromWinkJsonWithAWordList) {
 TEST(VocabCliTest, BadInputExitsWithOneAndUsageErrorsWithTwo) {
   const fs::path dir = test::scratch_dir();
   const fs::path json = write_file(dir / "tiny.json", kTinyWink);
-  EXPECT_EQ(run_vocab("vocab", dir).exit_code, 2);
-  EXPECT_EQ(run_vocab("vocab build --embeddings " + json.string(), dir).exit_code, 2);  // no --out
-  EXPECT_EQ(run_vocab("vocab build --embeddings x.json --dtype bf16 --out x.vocab", dir).exit_code,
+  EXPECT_EQ(run_umf("vocab", dir).exit_code, 2);
+  EXPECT_EQ(run_umf("vocab build --embeddings " + json.string(), dir).exit_code, 2);  // no --out
+  EXPECT_EQ(run_umf("vocab build --embeddings x.json --dtype bf16 --out x.vocab", dir).exit_code,
             2);
-  EXPECT_EQ(run_vocab("vocab build --embeddings x.json --size 0 --out x.vocab", dir).exit_code, 2);
-  EXPECT_EQ(run_vocab("vocab check", dir).exit_code, 2);
+  EXPECT_EQ(run_umf("vocab build --embeddings x.json --size 0 --out x.vocab", dir).exit_code, 2);
+  EXPECT_EQ(run_umf("vocab check", dir).exit_code, 2);
 
-  VocabRun r = run_vocab("vocab build --embeddings " + (dir / "missing.json").string() + " --out " +
+  test::RunResult r = run_umf("vocab build --embeddings " + (dir / "missing.json").string() + " --out " +
                              (dir / "x.vocab").string(),
                          dir);
   EXPECT_EQ(r.exit_code, 1);
@@ -112,43 +91,43 @@ TEST(VocabCliTest, BadInputExitsWithOneAndUsageErrorsWithTwo) {
   EXPECT_FALSE(fs::exists(dir / "x.vocab"));
 
   const fs::path broken = write_file(dir / "broken.json", std::string(kTinyWink).substr(0, 120));
-  r = run_vocab(
+  r = run_umf(
       "vocab build --embeddings " + broken.string() + " --out " + (dir / "x.vocab").string(), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("broken.json: JSON error at byte"));
 
   const fs::path list = write_file(dir / "list.txt", "Cartwheel\n");
-  r = run_vocab("vocab build --embeddings " + json.string() + " --words " + list.string() +
+  r = run_umf("vocab build --embeddings " + json.string() + " --words " + list.string() +
                     " --out " + (dir / "x.vocab").string(),
                 dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("list.txt: line 1: 'Cartwheel' is not lower case"));
 
   const fs::path junk = write_file(dir / "junk.vocab", "UMFVOCAB but not really a vocabulary");
-  r = run_vocab("vocab info --vocab " + junk.string(), dir);
+  r = run_umf("vocab info --vocab " + junk.string(), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("junk.vocab:"));
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // one line
-  r = run_vocab("vocab check walks --vocab " + (dir / "none.vocab").string(), dir);
+  r = run_umf("vocab check walks --vocab " + (dir / "none.vocab").string(), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("none.vocab"));
 }
 
 TEST(VocabCliTest, ChecksTextAgainstTheBundledVocabulary) {
   const fs::path dir = test::scratch_dir();
-  VocabRun r = run_vocab("vocab check 'a person walks'", dir);
+  test::RunResult r = run_umf("vocab check 'a person walks'", dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("a person walks\n3 tokens, 0 unknown"));
   EXPECT_EQ(r.err, "");
 
-  r = run_vocab("vocab check 'A person glorpflinks counterclockwise, then zzyzxq.'", dir);
+  r = run_umf("vocab check 'A person glorpflinks counterclockwise, then zzyzxq.'", dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out,
               HasSubstr("a person <unk:glorpflinks> counterclockwise , then <unk:zzyzxq> ."));
   EXPECT_THAT(r.err, HasSubstr("unknown words (2): glorpflinks zzyzxq"));
   EXPECT_THAT(r.err, Not(HasSubstr("counterclockwise")));
 
-  r = run_vocab("vocab info", dir);
+  r = run_umf("vocab info", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("wink-sg100d-30k.vocab"));
   EXPECT_THAT(r.out, HasSubstr("dims       100"));
@@ -159,14 +138,14 @@ TEST(VocabCliTest, FindsTheBundledFileThroughUmfModelsDir) {
   const fs::path dir = test::scratch_dir();
   const fs::path json = write_file(dir / "tiny.json", kTinyWink);
   const fs::path models = dir / "models";
-  VocabRun r = run_vocab("vocab build --embeddings " + json.string() + " --out " +
+  test::RunResult r = run_umf("vocab build --embeddings " + json.string() + " --out " +
                              (models / "vocab" / "wink-sg100d-30k.vocab").string(),
                          dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = run_vocab("vocab info", dir, "UMF_MODELS_DIR=" + models.string());
+  r = run_umf("vocab info", dir, "UMF_MODELS_DIR=" + models.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("words      5"));
-  r = run_vocab("vocab check walks", dir, "UMF_MODELS_DIR=" + (dir / "empty").string());
+  r = run_umf("vocab check walks", dir, "UMF_MODELS_DIR=" + (dir / "empty").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("UMF_MODELS_DIR"));
 }

@@ -47,6 +47,20 @@ inline std::ostream& operator<<(std::ostream& os, const GradCheckResult& r) {
             << r.analytic << ", numeric " << r.numeric << ", " << r.checked << " checked)";
 }
 
+// D(h) = (L(x_i + h) - L(x_i - h)) / (step actually taken after float rounding); restores x[i].
+inline double central_difference(float* x, size_t i, double h,
+                                 const std::function<double()>& loss) {
+  const float x0 = x[i];
+  const float x_plus = static_cast<float>(x0 + h);
+  const float x_minus = static_cast<float>(x0 - h);
+  x[i] = x_plus;
+  const double loss_plus = loss();
+  x[i] = x_minus;
+  const double loss_minus = loss();
+  x[i] = x0;
+  return (loss_plus - loss_minus) / (double(x_plus) - double(x_minus));
+}
+
 // Compares analytic[i] with the central difference of loss() in x[i], for i < n.
 inline GradCheckResult grad_check(float* x, const float* analytic, size_t n,
                                   const std::function<double()>& loss,
@@ -55,18 +69,7 @@ inline GradCheckResult grad_check(float* x, const float* analytic, size_t n,
   double max_analytic = 0.0;
   for (size_t i = 0; i < n; ++i) max_analytic = std::max(max_analytic, std::fabs(double(analytic[i])));
   const double floor = std::max(options.abs_floor, options.rel_floor * max_analytic);
-  // D(h) at element i, restoring x[i]
-  auto central = [&](size_t i, double h) {
-    const float x0 = x[i];
-    const float x_plus = static_cast<float>(x0 + h);
-    const float x_minus = static_cast<float>(x0 - h);
-    x[i] = x_plus;
-    const double loss_plus = loss();
-    x[i] = x_minus;
-    const double loss_minus = loss();
-    x[i] = x0;
-    return (loss_plus - loss_minus) / (double(x_plus) - double(x_minus));
-  };
+  auto central = [&](size_t i, double h) { return central_difference(x, i, h, loss); };
   for (size_t i = 0; i < n; ++i) {
     const double h = options.rel_step * std::max(1.0, std::fabs(double(x[i])));
     const double numeric =
@@ -100,17 +103,7 @@ inline double weighted_sum(const float* out, const float* w, size_t n) {
 // smallest entries; blocks are therefore judged as vectors, single ops element by element.
 inline double grad_check_norm(float* x, const float* analytic, size_t n,
                               const std::function<double()>& loss, double rel_step = 1e-2) {
-  auto central = [&](size_t i, double h) {
-    const float x0 = x[i];
-    const float x_plus = static_cast<float>(x0 + h);
-    const float x_minus = static_cast<float>(x0 - h);
-    x[i] = x_plus;
-    const double loss_plus = loss();
-    x[i] = x_minus;
-    const double loss_minus = loss();
-    x[i] = x0;
-    return (loss_plus - loss_minus) / (double(x_plus) - double(x_minus));
-  };
+  auto central = [&](size_t i, double h) { return central_difference(x, i, h, loss); };
   double diff2 = 0.0, norm2 = 0.0;
   for (size_t i = 0; i < n; ++i) {
     const double h = rel_step * std::max(1.0, std::fabs(double(x[i])));

@@ -14,6 +14,7 @@
 #include "umf/generator/nn/rng.h"
 #include "umf/generator/nn/safetensors.h"
 #include "umf/motion/error.h"
+#include "errors.h"
 
 namespace umf::nn {
 namespace {
@@ -21,15 +22,7 @@ namespace {
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const umf::Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::error_of;
 
 std::vector<float> copy_of(const float* x, int64_t n) { return std::vector<float>(x, x + n); }
 

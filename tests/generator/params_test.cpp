@@ -11,21 +11,14 @@
 #include "umf/generator/nn/params.h"
 #include "umf/generator/nn/rng.h"
 #include "umf/motion/error.h"
+#include "errors.h"
 
 namespace umf::nn {
 namespace {
 
 using ::testing::HasSubstr;
 
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const umf::Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::error_of;
 
 struct Moments {
   double mean = 0.0;

@@ -20,6 +20,7 @@
 #include "umf/generator/nn/params.h"
 #include "umf/generator/nn/safetensors.h"
 #include "umf/motion/error.h"
+#include "errors.h"
 #include "umf/motion/io.h"
 
 namespace umf::nn {
@@ -29,15 +30,7 @@ namespace fs = std::filesystem;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const umf::Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::error_of;
 
 // ---- building files by hand ----
 

@@ -1,0 +1,32 @@
+#include "cli_run.h"
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "test_paths.h"
+
+namespace umf::test {
+
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+RunResult run_umf(const std::string& args, const std::filesystem::path& dir,
+                  const std::string& env) {
+  const std::string cmd = env + (env.empty() ? "" : " ") + cli_path().string() + " " + args +
+                          " >" + (dir / "stdout").string() + " 2>" + (dir / "stderr").string();
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(dir / "stdout");
+  r.err = slurp(dir / "stderr");
+  return r;
+}
+
+}  // namespace umf::test
