@@ -1,0 +1,42 @@
+// Procedural corpus clips: one generated clip = a scene, its captions and the actions (with
+// parameters) that made it. Clip i of a corpus with seed S is generated from its own seed
+// clip_seed(S, i), so a corpus is the same whatever the thread count or the order of work.
+//
+// So far: single-person locomotion clips (walk, jog, run straight or curved, backwards,
+// sideways, turn in place, stand idle) with captions from templates that follow the parameters
+// (speed words for the gait and speed, left/right and clockwise for turns, sideways direction).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "umf/generator/corpus/locomotion.h"
+#include "umf/generator/nn/rng.h"
+#include "umf/motion/motion.h"
+
+namespace umf::corpus {
+
+struct GeneratedClip {
+  Scene scene;              // N persons in W; scene.texts = the captions (at least 3)
+  nlohmann::json actions;   // per person: [{"name": ..., "params": {...}}, ...]
+};
+
+// The seed of clip `index` in a corpus built with `seed` (splitmix64 of the pair).
+uint64_t clip_seed(uint64_t seed, int64_t index);
+
+// The caption template (third-person verb phrases) that describes locomotion params.
+std::string locomotion_caption_template(const LocomotionParams& params);
+
+// The action name of locomotion params: "walk", "jog", "run", "walk_curved", "run_curved",
+// "walk_backward", "walk_sideways", "turn_in_place", "stand_idle", ...
+std::string locomotion_action_name(const LocomotionParams& params);
+
+// The params as JSON (for meta.json's "actions").
+nlohmann::json locomotion_params_json(const LocomotionParams& params);
+
+// A single-person locomotion clip of a random kind, gait and parameters, with `captions`
+// distinct captions (fewer only if the templates cannot make that many).
+GeneratedClip generate_locomotion_clip(nn::Rng& rng, int captions = 3);
+
+}  // namespace umf::corpus

@@ -1,0 +1,116 @@
+// Procedural corpus clips (see clips.h).
+#include "umf/generator/corpus/clips.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "umf/generator/corpus/captions.h"
+
+namespace umf::corpus {
+namespace {
+
+// A speed adverb matching how fast the gait goes relative to its default.
+std::string speed_words(const LocomotionParams& p) {
+  const double nominal = locomotion_default_speed(p.kind, p.gait);
+  const double speed = p.speed_mps > 0 ? p.speed_mps : nominal;
+  if (speed < 0.85 * nominal) return "{ slowly| at a slow pace| leisurely|}";
+  if (speed > 1.15 * nominal) return "{ quickly| fast| at a brisk pace|}";
+  return "{| at a steady pace| at a normal pace}";
+}
+
+std::string gait_verbs(Gait gait) {
+  switch (gait) {
+    case Gait::kWalk: return "{walks|strolls|steps}";
+    case Gait::kJog: return "{jogs|runs slowly|trots}";
+    case Gait::kRun: return "{runs|sprints|races}";
+  }
+  return "{walks}";
+}
+
+}  // namespace
+
+uint64_t clip_seed(uint64_t seed, int64_t index) {
+  uint64_t z = seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(index) + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+std::string locomotion_caption_template(const LocomotionParams& p) {
+  const std::string side = p.turn_left ? "left" : "right";
+  const std::string spin = p.turn_left ? "counterclockwise" : "clockwise";
+  switch (p.kind) {
+    case LocomotionKind::kStraight:
+      return gait_verbs(p.gait) + " {forward|ahead|straight ahead|in a straight line}" +
+             speed_words(p);
+    case LocomotionKind::kCurved:
+      return gait_verbs(p.gait) + " {in a {curve|circle|arc} to the " + side + "|around " + spin +
+             "|in a " + spin + " circle|along a curved path to the " + side + "}" + speed_words(p);
+    case LocomotionKind::kBackward:
+      return "{walks|steps|moves} {backwards|backward}{ slowly| carefully|}";
+    case LocomotionKind::kSideways:
+      return "{steps|walks|shuffles|moves} sideways to the " +
+             std::string(p.move_left ? "left" : "right");
+    case LocomotionKind::kTurnInPlace:
+      return "{turns|turns around|rotates|spins slowly} {in place|on the spot} to the " + side;
+    case LocomotionKind::kIdle:
+      return "{stands still|stands in place|stands idle|waits in place|stands and waits|"
+             "stands {quietly|calmly}}";
+  }
+  return "moves";
+}
+
+std::string locomotion_action_name(const LocomotionParams& p) {
+  const char* gait = p.gait == Gait::kWalk ? "walk" : p.gait == Gait::kJog ? "jog" : "run";
+  switch (p.kind) {
+    case LocomotionKind::kStraight: return gait;
+    case LocomotionKind::kCurved: return std::string(gait) + "_curved";
+    case LocomotionKind::kBackward: return "walk_backward";
+    case LocomotionKind::kSideways: return "walk_sideways";
+    case LocomotionKind::kTurnInPlace: return "turn_in_place";
+    case LocomotionKind::kIdle: return "stand_idle";
+  }
+  return "?";
+}
+
+nlohmann::json locomotion_params_json(const LocomotionParams& p) {
+  return {{"speed_m_per_s", p.speed_mps > 0 ? p.speed_mps : locomotion_default_speed(p.kind, p.gait)},
+          {"turn_radius_m", p.turn_radius_m},
+          {"turn_left", p.turn_left},
+          {"move_left", p.move_left},
+          {"turn_rate_rad_per_s", p.turn_rate_rps},
+          {"duration_s", p.duration_s},
+          {"height_factor", p.height_factor},
+          {"heading_rad", p.heading_rad}};
+}
+
+GeneratedClip generate_locomotion_clip(nn::Rng& rng, int captions) {
+  // kinds weighted towards forward travel, as in real captioned data
+  static const LocomotionKind kKinds[] = {
+      LocomotionKind::kStraight, LocomotionKind::kStraight, LocomotionKind::kCurved,
+      LocomotionKind::kBackward, LocomotionKind::kSideways, LocomotionKind::kTurnInPlace,
+      LocomotionKind::kIdle};
+  const LocomotionKind kind = kKinds[rng.below(std::size(kKinds))];
+  const bool travels = kind == LocomotionKind::kStraight || kind == LocomotionKind::kCurved;
+  const Gait gait = travels ? static_cast<Gait>(rng.below(3)) : Gait::kWalk;
+  const LocomotionParams params = locomotion_sample_params(kind, gait, rng);
+  LocomotionResult result = locomotion_generate(params, rng);
+
+  GeneratedClip clip;
+  clip.scene.people.push_back(std::move(result.motion));
+  clip.scene.source = {{"kind", "umf-corpus"}, {"generator", "locomotion"}};
+  const std::string verbs = locomotion_caption_template(params);
+  for (int i = 0; i < captions * 4 && static_cast<int>(clip.scene.texts.size()) < captions; ++i) {
+    const std::string caption =
+        sentence(singular_subject(rng), expand_template(verbs, rng));
+    if (std::find(clip.scene.texts.begin(), clip.scene.texts.end(), caption) ==
+        clip.scene.texts.end())
+      clip.scene.texts.push_back(caption);
+  }
+  clip.actions = nlohmann::json::array(
+      {nlohmann::json::array({{{"name", locomotion_action_name(params)},
+                               {"params", locomotion_params_json(params)}}})});
+  return clip;
+}
+
+}  // namespace umf::corpus
