@@ -1,0 +1,1001 @@
+// Single-person in-place actions: a shared frame builder (standing base, pelvis and spine,
+// arms by angles or IK, planted or lifted feet by leg and foot IK) and one control function per
+// action that says, at time t, how far the body departs from the neutral standing pose.
+#include "umf/generator/corpus/actions.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "umf/generator/corpus/captions.h"
+#include "umf/motion/error.h"
+
+namespace umf::corpus {
+
+using Eigen::AngleAxisd;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr double kGravity = 9.81;
+constexpr double kStandReach = 0.97;      // hip -> ankle distance standing, fraction of the leg
+constexpr double kHalfWidth = 0.12;       // foot half stance width at height factor 1, metres
+constexpr double kPelvisTilt = 4 * kDeg;  // neutral anterior pelvic tilt
+
+// ---- profiles ------------------------------------------------------------------------------
+
+// quintic smoothstep of u clamped to [0, 1] (zero velocity and acceleration at both ends)
+double s5(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+}
+// 0 before t0, rising to 1 over duration d
+double ramp(double t, double t0, double d) { return s5((t - t0) / d); }
+// up over rise from t0, hold, down over fall
+double pulse(double t, double t0, double rise, double hold, double fall) {
+  return ramp(t, t0, rise) * (1.0 - ramp(t, t0 + rise + hold, fall));
+}
+
+// ---- controls: departures from the neutral standing pose ------------------------------------
+
+struct ArmCtl {
+  JointAngles collar, shoulder, elbow;  // added to the neutral angles
+  double ik_w = 0.0;                    // 0: angles only, 1: wrist on target by IK (blended)
+  Vector3d wrist_H = Vector3d::Zero();  // wrist target in H (origin at the placement), metres
+  Vector3d pole_H = Vector3d(-0.3, 0.0, -1.0);  // elbow direction in H (y mirrored per side)
+};
+
+struct LegCtl {
+  Vector3d lift_H = Vector3d::Zero();  // toe target offset from its planted spot, H, metres
+  double heel_rad = 0.0;               // extra foot pitch about the toe (heel raise)
+  double knee_out = 0.0;               // knee pole outward (lateral part of the pole)
+  JointAngles hip, knee, ankle;        // added after IK (a free leg)
+};
+
+struct Ctl {
+  Vector3d pelvis_H = Vector3d::Zero();  // pelvis offset, H, metres
+  JointAngles pelvis;                    // added to the neutral tilt
+  JointAngles spine;                     // total over spine1..3
+  JointAngles neck;
+  std::array<ArmCtl, 2> arm;  // [left, right]
+  std::array<LegCtl, 2> leg;
+};
+
+// per-clip constants of the character at the placement
+struct Ctx {
+  const Character* ch = nullptr;
+  ActionParams p;
+  double hf = 1.0;  // height factor
+  double duration_s = 0.0;
+  double pelvis_z = 0.0;               // standing pelvis height, metres
+  double arm_m = 0.0;                  // shorter arm, shoulder -> wrist
+  double half_width = 0.0;             // foot half stance width, metres
+  std::array<Vector3d, 2> shoulder_H;  // standing shoulders in H (origin at the placement)
+  std::array<Vector3d, 2> toe_H;       // planted toes in H
+  double style = 0.0;  // per-clip random style in [-1, 1]: torso and head involvement
+};
+
+double side_sign(int s) { return s == 0 ? 1.0 : -1.0; }  // +1 left (+Y), -1 right
+
+// arms an action uses: the limb, or both
+std::vector<int> limb_sides(Limb limb) {
+  if (limb == Limb::kBoth) return {0, 1};
+  return {limb == Limb::kLeft ? 0 : 1};
+}
+int limb_side(Limb limb) { return limb == Limb::kLeft ? 0 : 1; }
+
+JointAngles operator+(const JointAngles& a, const JointAngles& b) {
+  return {a.flexion_rad + b.flexion_rad, a.abduction_rad + b.abduction_rad,
+          a.twist_rad + b.twist_rad};
+}
+JointAngles lerp(const JointAngles& a, const JointAngles& b, double w) {
+  return {a.flexion_rad + w * (b.flexion_rad - a.flexion_rad),
+          a.abduction_rad + w * (b.abduction_rad - a.abduction_rad),
+          a.twist_rad + w * (b.twist_rad - a.twist_rad)};
+}
+JointAngles deg(double flexion, double abduction = 0.0, double twist = 0.0) {
+  return {flexion * kDeg, abduction * kDeg, twist * kDeg};
+}
+JointAngles scaled(const JointAngles& a, double w) {
+  return {w * a.flexion_rad, w * a.abduction_rad, w * a.twist_rad};
+}
+
+// ---- the frame builder ----------------------------------------------------------------------
+
+Matrix3d heading_rotation(double heading) {
+  return AngleAxisd(heading, Vector3d::UnitZ()).toRotationMatrix();
+}
+
+// the flat-foot ankle from the toe, the foot yaw and its pitch below horizontal
+Vector3d ankle_from_toe(const Character& ch, int s, const Vector3d& p_toe, double yaw,
+                        double pitch) {
+  const double l = ch.foot_m[s];
+  return {p_toe.x() - l * std::cos(pitch) * std::cos(yaw),
+          p_toe.y() - l * std::cos(pitch) * std::sin(yaw), p_toe.z() + l * std::sin(pitch)};
+}
+
+Vector3d toe_H_of(const Character& ch, int s) {
+  const double half_width = kHalfWidth * ch.height_factor;
+  // the foot's midpoint under the hip
+  const double forward = 0.5 * ch.foot_m[s] * std::cos(ch.foot_flat_pitch_rad[s]);
+  return {forward, side_sign(s) * half_width, ch.toe_height_m};
+}
+
+// neutral standing pelvis height: each hip kStandReach of the leg from its flat ankle
+double standing_pelvis_z(const Character& ch) {
+  Pose pose = pose_rest();
+  pose_set_root(pose, Vector3d::Zero(), 0.0, JointAngles{kPelvisTilt, 0.0, 0.0});
+  double z = 1e9;
+  for (int s = 0; s < 2; ++s) {
+    const Vector3d hip = pose.q_local[kPelvis] * ch.skeleton.offsets[s == 0 ? kLeftHip : kRightHip];
+    const Vector3d ankle = ankle_from_toe(ch, s, toe_H_of(ch, s), 0.0, ch.foot_flat_pitch_rad[s]);
+    const double horizontal = (ankle - hip).head<2>().norm();
+    const double reach = kStandReach * (ch.thigh_m[s] + ch.shank_m[s]);
+    z = std::min(z, ankle.z() + std::sqrt(reach * reach - horizontal * horizontal) - hip.z());
+  }
+  return z;
+}
+
+// builds the pose of one frame from its controls
+Pose build_pose(const Ctx& c, const Placement& pl, const Ctl& d) {
+  const Character& ch = *c.ch;
+  const Matrix3d R_WH = heading_rotation(pl.heading_rad);
+  const Vector3d o_W(pl.p_W.x(), pl.p_W.y(), 0.0);
+  const Vector3d forward_W = R_WH.col(0), left_W = R_WH.col(1);
+  Pose pose = pose_rest();
+
+  // pelvis and spine
+  const Vector3d p_root_W = o_W + R_WH * (Vector3d(0.0, 0.0, c.pelvis_z) + d.pelvis_H);
+  pose_set_root(pose, p_root_W, pl.heading_rad, JointAngles{kPelvisTilt, 0.0, 0.0} + d.pelvis);
+  for (int j : {kSpine1, kSpine2, kSpine3}) {
+    const JointAngles base{(2 * kDeg - kPelvisTilt) / 3.0, 0.0, 0.0};
+    pose_set_angles(pose, j, base + scaled(d.spine, (1.0 + 0.15 * c.style) / 3.0));
+  }
+  pose_set_angles(pose, kNeck, deg(1.5) + scaled(d.neck, 1.0 + 0.25 * c.style));
+
+  // arms: neutral + angles, then blended towards an IK solution
+  for (int s = 0; s < 2; ++s) {
+    const ArmCtl& a = d.arm[s];
+    const int collar = s == 0 ? kLeftCollar : kRightCollar;
+    const int shoulder = s == 0 ? kLeftShoulder : kRightShoulder;
+    const int elbow = s == 0 ? kLeftElbow : kRightElbow;
+    pose_set_angles(pose, collar, a.collar);
+    JointAngles sh = deg(2.0, 7.5) + a.shoulder;
+    JointAngles el = deg(10.0) + a.elbow;
+    if (a.ik_w > 0.0) {
+      Pose solved = pose;
+      const Vector3d pole_H(a.pole_H.x(), side_sign(s) * a.pole_H.y(), a.pole_H.z());
+      pose_arm_ik(ch, solved, s == 0 ? Side::kLeft : Side::kRight, o_W + R_WH * a.wrist_H,
+                  R_WH * pole_H);
+      sh = lerp(sh, joint_angles(shoulder, solved.q_local[shoulder]), a.ik_w);
+      el = lerp(el, joint_angles(elbow, solved.q_local[elbow]), a.ik_w);
+    }
+    pose_set_angles(pose, shoulder, sh);
+    pose_set_angles(pose, elbow, el);
+  }
+
+  // legs: toe and flat ankle targets by IK, then a free leg's extra angles
+  for (int s = 0; s < 2; ++s) {
+    const LegCtl& l = d.leg[s];
+    const Side side = s == 0 ? Side::kLeft : Side::kRight;
+    const Vector3d p_toe = o_W + R_WH * (c.toe_H[s] + l.lift_H);
+    const double pitch = ch.foot_flat_pitch_rad[s] + l.heel_rad;
+    const Vector3d p_ankle = ankle_from_toe(ch, s, p_toe, pl.heading_rad, pitch);
+    const Vector3d pole = forward_W + side_sign(s) * l.knee_out * left_W;
+    pose_leg_ik(ch, pose, side, p_ankle, pole);
+    pose_foot_ik(ch, pose, side, p_toe);
+    const int hip = s == 0 ? kLeftHip : kRightHip;
+    const int knee = s == 0 ? kLeftKnee : kRightKnee;
+    const int ankle = s == 0 ? kLeftAnkle : kRightAnkle;
+    const auto add = [&](int j, const JointAngles& delta) {
+      if (delta.flexion_rad == 0.0 && delta.abduction_rad == 0.0 && delta.twist_rad == 0.0) return;
+      pose_set_angles(pose, j, joint_angles(j, pose.q_local[j]) + delta);
+    };
+    add(hip, l.hip);
+    add(knee, l.knee);
+    add(ankle, l.ankle);
+  }
+  return pose;
+}
+
+constexpr double kSitPelvisZ = 0.16;  // pelvis joint seated on the floor, metres at height factor 1
+constexpr double kJumpDepth = 0.16;   // crouch before and after a jump, metres at height factor 1
+
+// ---- jumps: the pelvis and foot heights of crouch, push-off, flight and landing -------------
+
+struct JumpPlan {
+  double t0 = 0.0;        // crouch starts
+  double crouch_s = 0.0;  // crouch down (smoothstep)
+  double depth = 0.0;     // crouch and landing depth, metres
+  double push_s = 0.0;    // push-off (constant acceleration up to v0)
+  double v0 = 0.0;        // take-off speed, m/s
+  double flight_s = 0.0;  // 2 v0 / g
+  double absorb_s = 0.0;  // landing (constant deceleration)
+  double rise_s = 0.0;    // back to standing (smoothstep)
+  double end() const { return t0 + crouch_s + push_s + flight_s + absorb_s + rise_s; }
+};
+
+JumpPlan jump_plan(double t0, double apex_m, double depth_m, double tempo) {
+  JumpPlan j;
+  j.t0 = t0;
+  j.depth = depth_m;
+  // the flight does not depend on the tempo; the crouch and the recovery do, a little
+  j.crouch_s = 0.45 / std::sqrt(tempo);
+  j.v0 = std::sqrt(2.0 * kGravity * apex_m);
+  j.push_s = 2.0 * depth_m / j.v0;
+  j.flight_s = 2.0 * j.v0 / kGravity;
+  j.absorb_s = 2.0 * depth_m / j.v0;
+  j.rise_s = 0.5 / std::sqrt(tempo);
+  return j;
+}
+
+// The state of a jump at t: the pelvis offset; the flight height (the toes rise with the pelvis);
+// tuck (0..1, the feet rise further as the knees fold; zero velocity at take-off and landing);
+// heel_m, the rise of the ankles by heel raise: during the push it grows as s^4 to half the
+// crouch depth, so at take-off the ankles already move at the take-off speed and the knees stop
+// extending smoothly; the feet stay pointed in flight and the heels come down as the landing is
+// absorbed (toe first).
+struct JumpState {
+  double pelvis_dz = 0.0, flight = 0.0, tuck = 0.0, heel_m = 0.0;
+};
+
+JumpState jump_state(const JumpPlan& j, double t) {
+  JumpState st;
+  const double heel_max = 0.5 * j.depth;
+  double u = t - j.t0;
+  if (u <= 0.0) return st;
+  if (u < j.crouch_s) {
+    st.pelvis_dz = -j.depth * s5(u / j.crouch_s);
+    return st;
+  }
+  u -= j.crouch_s;
+  if (u < j.push_s) {
+    const double s = u / j.push_s;
+    st.pelvis_dz = -j.depth * (1.0 - s * s);
+    st.heel_m = heel_max * s * s * s * s;
+    return st;
+  }
+  u -= j.push_s;
+  if (u < j.flight_s) {
+    const double w = u / j.flight_s;
+    st.flight = j.v0 * u - 0.5 * kGravity * u * u;
+    st.pelvis_dz = st.flight;
+    st.tuck = 16.0 * w * w * (1.0 - w) * (1.0 - w);
+    st.heel_m = heel_max;
+    return st;
+  }
+  u -= j.flight_s;
+  if (u < j.absorb_s) {
+    const double s = 1.0 - u / j.absorb_s;
+    st.pelvis_dz = -j.depth * (1.0 - s * s);
+    st.heel_m = heel_max * s * s * s * s;
+    return st;
+  }
+  u -= j.absorb_s;
+  st.pelvis_dz = -j.depth * (1.0 - s5(u / j.rise_s));
+  return st;
+}
+
+// the extra foot pitch about the toe that raises the ankle by rise_m
+double heel_pitch(const Character& ch, int s, double rise_m) {
+  const double flat = ch.foot_flat_pitch_rad[s];
+  return std::asin(std::min(1.0, std::sin(flat) + rise_m / ch.foot_m[s])) - flat;
+}
+
+// ---- the actions ----------------------------------------------------------------------------
+
+struct ActionDef {
+  const char* name;
+  bool sided;
+  ActionParams (*sample)(nn::Rng&);
+  std::string (*caption)(const ActionParams&);
+  double (*duration)(const ActionParams&, double hf);  // seconds at height factor hf
+  void (*control)(const Ctx&, double, Ctl&);
+};
+
+// uniform in [lo, hi) and integer in [lo, hi]
+double uni(nn::Rng& rng, double lo, double hi) {
+  return rng.uniform(static_cast<float>(lo), static_cast<float>(hi));
+}
+int uni_int(nn::Rng& rng, int lo, int hi) {
+  return lo + static_cast<int>(rng.below(static_cast<uint64_t>(hi - lo + 1)));
+}
+
+// limb, repetitions in [reps_lo, reps_hi], tempo 0.75..1.3, amplitude 0.65..1, hold 0..0.5 s
+
+ActionParams base_sample(const char* name, nn::Rng& rng, bool sided, bool both_allowed, int reps_lo,
+                         int reps_hi) {
+  ActionParams p;
+  p.action = name;
+  if (sided)
+    p.limb = static_cast<Limb>(rng.below(both_allowed ? 3 : 2));
+  else
+    p.limb = Limb::kBoth;
+  p.repetitions = uni_int(rng, reps_lo, reps_hi);
+  p.tempo = uni(rng, 0.75, 1.3);
+  p.amplitude = uni(rng, 0.65, 1.0);
+  p.hold_s = uni(rng, 0.0, 0.5);
+  return p;
+}
+
+std::string limb_words(Limb limb, const char* singular, const char* plural) {
+  const std::string owner = "{the|their}";
+  if (limb == Limb::kBoth) return "{both " + std::string(plural) + "|" + owner + " " + plural + "}";
+  return owner + (limb == Limb::kLeft ? " left " : " right ") + singular;
+}
+
+std::string times_words(int n) {
+  if (n == 1) return "{ once|}";
+  if (n == 2) return "{ twice| two times}";
+  return " " + std::string(count_word(n)) + " times";
+}
+
+// ---- wave: the arm raised, swinging side to side
+double wave_duration(const ActionParams& p, double) {
+  return 2.0 * 0.6 / p.tempo + p.repetitions * 0.55 / p.tempo + p.hold_s;
+}
+void wave_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double up = 0.6 / p.tempo, period = 0.55 / p.tempo;
+  const double r = pulse(t, 0.0, up, c.duration_s - 2.0 * up, up);
+  const double osc = r * std::sin(2.0 * kPi * (t - up) / period);
+  for (int s : limb_sides(p.limb)) {
+    d.arm[s].shoulder = scaled(deg(110.0 + 40.0 * p.amplitude, 22.0), r) + deg(0.0, 16.0 * osc);
+    d.arm[s].elbow = scaled(deg(25.0), r) + deg(12.0 * osc);
+  }
+  d.neck = scaled(deg(-4.0), r);
+}
+ActionParams wave_sample(nn::Rng& rng) { return base_sample("wave", rng, true, true, 2, 5); }
+std::string wave_caption(const ActionParams& p) {
+  return "{waves|waves hello|waves goodbye} with " + limb_words(p.limb, "hand", "hands");
+}
+
+// ---- raise arms: overhead (variant 0) or out to the sides (variant 1)
+double raise_duration(const ActionParams& p, double) {
+  return p.repetitions * (2.0 * 0.8 / p.tempo + p.hold_s + 0.1);
+}
+void raise_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double cycle = c.duration_s / p.repetitions, move = 0.8 / p.tempo;
+  const double u = std::fmod(t, cycle);
+  const double r = pulse(u, 0.05, move, cycle - 2.0 * move - 0.1, move);
+  for (int s : limb_sides(p.limb)) {
+    if (p.variant == 0)
+      d.arm[s].shoulder = scaled(deg(135.0 + 35.0 * p.amplitude, 8.0), r);
+    else
+      d.arm[s].shoulder = scaled(deg(5.0, 50.0 + 25.0 * p.amplitude), r);
+    d.arm[s].elbow = scaled(deg(-8.0), r);
+  }
+}
+ActionParams raise_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("raise_arms", rng, true, true, 1, 2);
+  p.variant = static_cast<int>(rng.below(2));
+  p.hold_s = uni(rng, 0.3, 1.2);
+  return p;
+}
+std::string raise_caption(const ActionParams& p) {
+  const std::string arms = limb_words(p.limb, "arm", "arms");
+  const std::string where = p.variant == 0 ? "{ over their head| above their head| up|}"
+                                           : "{ out to the sides| to the sides| sideways}";
+  return "{raises|lifts|puts up} " + arms + where;
+}
+
+// ---- clap: both hands meet in front of the chest
+double clap_duration(const ActionParams& p, double) {
+  return 2.0 * 0.5 + p.repetitions * 0.45 / p.tempo;
+}
+void clap_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double r = pulse(t, 0.0, 0.5, c.duration_s - 1.0, 0.5);
+  const double period = 0.45 / p.tempo;
+  const double closed = 0.5 * (1.0 - std::cos(2.0 * kPi * std::max(0.0, t - 0.5) / period));
+  for (int s = 0; s < 2; ++s) {
+    const Vector3d& sh = c.shoulder_H[s];
+    const double gap = c.hf * (0.035 + 0.14 * p.amplitude * (1.0 - closed * r));
+    d.arm[s].ik_w = r;
+    d.arm[s].wrist_H = Vector3d(sh.x() + 0.36 * c.hf, side_sign(s) * gap, sh.z() - 0.22 * c.hf);
+    d.arm[s].pole_H = Vector3d(-0.2, 0.8, -1.0);
+  }
+}
+ActionParams clap_sample(nn::Rng& rng) { return base_sample("clap", rng, false, false, 2, 6); }
+std::string clap_caption(const ActionParams& p) {
+  return "{claps|claps their hands|claps hands}{" + times_words(p.repetitions) + "|}";
+}
+
+// ---- punch: hands up in guard, jabs straight ahead or hooks across
+double punch_duration(const ActionParams& p, double) {
+  return 2.0 * 0.5 + p.repetitions * 0.7 / p.tempo + 0.1;
+}
+void punch_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double guard = pulse(t, 0.0, 0.5, c.duration_s - 1.0, 0.5);
+  const double period = 0.7 / p.tempo;
+  const int k = std::clamp(static_cast<int>(std::floor((t - 0.5) / period)), 0, p.repetitions - 1);
+  const double strike =
+      pulse(t - 0.5 - k * period, 0.0, 0.42 * period, 0.08 * period, 0.45 * period);
+  const int hitter = p.limb == Limb::kBoth ? (k % 2 == 0 ? 1 : 0) : limb_side(p.limb);
+  for (int s = 0; s < 2; ++s) {
+    const Vector3d& sh = c.shoulder_H[s];
+    const Vector3d g(sh.x() + 0.24 * c.hf, side_sign(s) * 0.13 * c.hf, sh.z() - 0.1 * c.hf);
+    Vector3d target = g;
+    if (s == hitter) {
+      const double reach = 0.93 * c.arm_m * p.amplitude;
+      if (p.variant == 0) {
+        const Vector3d jab(sh.x() + reach, sh.y() * 0.55, sh.z() - 0.03 * c.hf);
+        target = g + strike * (jab - g);
+      } else {
+        const Vector3d hook(sh.x() + 0.6 * reach, 0.0, sh.z() - 0.05 * c.hf);
+        target = g + strike * (hook - g) +
+                 std::sin(kPi * strike) * Vector3d(0.05, side_sign(s) * 0.12, 0.0) * c.hf;
+      }
+      d.spine.twist_rad += -side_sign(s) * strike * 22.0 * kDeg;
+    }
+    d.arm[s].ik_w = guard;
+    d.arm[s].wrist_H = target;
+    d.arm[s].pole_H =
+        s == hitter && p.variant == 1 ? Vector3d(-0.3, 1.0, -0.45) : Vector3d(-0.2, 0.5, -1.0);
+  }
+}
+ActionParams punch_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("punch", rng, true, true, 1, 4);
+  p.variant = static_cast<int>(rng.below(2));
+  return p;
+}
+std::string punch_caption(const ActionParams& p) {
+  const std::string hand = limb_words(p.limb, "hand", "hands");
+  const std::string verb = p.variant == 0 ? "{throws a jab|jabs|punches forward|punches}"
+                                          : "{throws a hook|punches|throws a punch}";
+  return verb + " with " + hand;
+}
+
+// ---- squat, crouch and bow: the pelvis moves, the feet stay planted
+double squat_duration(const ActionParams& p, double) {
+  return p.repetitions * (2.0 * 0.8 / p.tempo + p.hold_s);
+}
+void squat_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double cycle = c.duration_s / p.repetitions, move = 0.8 / p.tempo;
+  const double q = pulse(std::fmod(t, cycle), 0.0, move, cycle - 2.0 * move, move);
+  d.pelvis_H = q * c.hf * Vector3d(-0.1, 0.0, -(0.2 + 0.14 * p.amplitude));
+  d.pelvis = scaled(deg(22.0), q);
+  d.spine = scaled(deg(12.0), q);
+  d.neck = scaled(deg(-18.0), q);
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = scaled(deg(80.0, 0.0), q);
+    d.leg[s].knee_out = 0.3 * q;
+  }
+}
+ActionParams squat_sample(nn::Rng& rng) { return base_sample("squat", rng, false, false, 1, 4); }
+std::string squat_caption(const ActionParams& p) {
+  if (p.repetitions == 1) return "{squats|does a squat|squats down and stands back up}";
+  return "{squats|does squats|does " + std::string(count_word(p.repetitions)) + " squats}";
+}
+
+double crouch_duration(const ActionParams& p, double) {
+  return 2.0 * 1.0 / p.tempo + p.hold_s + 0.8;
+}
+void crouch_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double move = 1.0 / p.tempo;
+  const double q = pulse(t, 0.0, move, c.duration_s - 2.0 * move, move);
+  d.pelvis_H = q * c.hf * Vector3d(-0.14, 0.0, -(0.28 + 0.1 * p.amplitude));
+  d.pelvis = scaled(deg(30.0), q);
+  d.spine = scaled(deg(30.0), q);
+  d.neck = scaled(deg(-30.0), q);
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = scaled(deg(45.0, 5.0), q);
+    d.arm[s].elbow = scaled(deg(30.0), q);
+    d.leg[s].knee_out = 0.4 * q;
+  }
+}
+ActionParams crouch_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("crouch", rng, false, false, 1, 1);
+  p.hold_s = uni(rng, 0.5, 2.0);
+  return p;
+}
+std::string crouch_caption(const ActionParams&) {
+  return "{crouches|crouches down|crouches low} {and stands back up|and then stands up|}";
+}
+
+double bow_duration(const ActionParams& p, double) { return 2.0 * 0.9 / p.tempo + p.hold_s; }
+void bow_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double move = 0.9 / p.tempo;
+  const double q = pulse(t, 0.0, move, c.duration_s - 2.0 * move, move);
+  const double angle = (35.0 + 35.0 * p.amplitude) * q;
+  d.pelvis_H = Vector3d(-0.1 * c.hf * angle / 70.0, 0.0, 0.0);
+  d.pelvis = deg(0.45 * angle);
+  d.spine = deg(0.55 * angle);
+  d.neck = deg(0.1 * angle);
+  for (int s = 0; s < 2; ++s) d.arm[s].shoulder = deg(0.85 * angle);
+}
+ActionParams bow_sample(nn::Rng& rng) { return base_sample("bow", rng, false, false, 1, 1); }
+std::string bow_caption(const ActionParams& p) {
+  return p.amplitude > 0.85 ? "{bows deeply|takes a deep bow|bows low}"
+                            : "{bows|takes a bow|bows politely}";
+}
+
+// ---- jump up and hop on one leg: crouch, push off, flight, landing on the same spot
+double jump_duration(const ActionParams& p, double hf) {
+  double t = 0.1;
+  const double apex = (0.1 + 0.12 * p.amplitude) * hf;
+  for (int k = 0; k < p.repetitions; ++k) t = jump_plan(t, apex, kJumpDepth * hf, p.tempo).end();
+  return t + 0.1;
+}
+void jump_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double apex = (0.1 + 0.12 * p.amplitude) * c.hf;
+  double t0 = 0.1;
+  JumpState st;
+  double back = 0.0, up = 0.0, lean = 0.0;
+  for (int k = 0; k < p.repetitions; ++k) {
+    const JumpPlan j = jump_plan(t0, apex, kJumpDepth * c.hf, p.tempo);
+    if (t < j.end()) {
+      st = jump_state(j, t);
+      const double air = j.t0 + j.crouch_s + j.push_s;
+      // arms: back while crouching, forward and up through the flight (slow swings)
+      back = pulse(t, j.t0, j.crouch_s, 0.0, j.push_s + 0.3 * j.flight_s);
+      up = pulse(t, air - j.push_s, j.push_s + 0.5 * j.flight_s, 0.0,
+                 0.5 * j.flight_s + j.absorb_s + j.rise_s);
+      // trunk lean: smooth profiles through the crouch and the landing (not tied to the pelvis
+      // height, whose acceleration jumps at take-off and landing)
+      const double land = air + j.flight_s;
+      lean = pulse(t, j.t0, j.crouch_s, 0.0, j.push_s + 0.2 * j.flight_s) +
+             pulse(t, land - 0.3 * j.flight_s, 0.3 * j.flight_s + j.absorb_s, 0.0, j.rise_s);
+      break;
+    }
+    t0 = j.end();
+  }
+  d.pelvis_H = Vector3d(-0.05 * c.hf * lean, 0.0, st.pelvis_dz);
+  d.pelvis = scaled(deg(14.0), lean);
+  d.spine = scaled(deg(10.0), lean);
+  d.neck = scaled(deg(-12.0), lean);
+  const double tuck_m = (0.06 + 0.1 * p.amplitude) * c.hf;  // feet drawn up at the apex
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = deg(-20.0 * back + 40.0 * up);
+    d.arm[s].elbow = deg(10.0 * back + 15.0 * up);
+    d.leg[s].lift_H = Vector3d(0.0, 0.0, st.flight + tuck_m * st.tuck);
+    d.leg[s].heel_rad = heel_pitch(*c.ch, s, st.heel_m);
+    d.leg[s].knee_out = 0.2 * lean;
+  }
+}
+ActionParams jump_sample(nn::Rng& rng) { return base_sample("jump", rng, false, false, 1, 3); }
+std::string jump_caption(const ActionParams& p) {
+  return "{jumps|jumps up|jumps in place|hops up}" + times_words(p.repetitions);
+}
+
+// ---- kick: the weight shifts onto the other foot, the knee lifts, the leg snaps out and back
+double kick_duration(const ActionParams& p, double) {
+  return 2.0 * 0.5 / p.tempo + p.repetitions * (1.5 / p.tempo + p.hold_s);
+}
+void kick_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const int k = limb_side(p.limb), st = 1 - k;
+  const double shift_s = 0.5 / p.tempo, cycle = 1.5 / p.tempo + p.hold_s;
+  const double shift = pulse(t, 0.0, shift_s, c.duration_s - 2.0 * shift_s, shift_s);
+  double lift = 0.0, ext = 0.0;
+  for (int r = 0; r < p.repetitions; ++r) {
+    const double u = t - shift_s - r * cycle;
+    const double m = cycle - p.hold_s;  // the kick without its hold
+    lift += pulse(u, 0.0, 0.35 * m, 0.3 * m + p.hold_s, 0.35 * m);
+    ext += pulse(u, 0.3 * m, 0.15 * m, 0.1 * m + p.hold_s, 0.2 * m);
+  }
+  d.pelvis_H = Vector3d(0.0, side_sign(st) * 0.8 * c.half_width * shift, -0.02 * c.hf * shift);
+  d.spine = deg(-8.0 * lift);
+  d.leg[k].hip = deg(lift * 60.0 * p.amplitude + ext * 18.0 * p.amplitude);
+  d.leg[k].knee = deg(lift * 75.0 - ext * 68.0);
+  d.leg[k].ankle = deg(-22.0 * ext);
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = deg(10.0 * lift, 22.0 * lift);
+    d.arm[s].elbow = deg(40.0 * lift);
+  }
+}
+ActionParams kick_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("kick", rng, true, false, 1, 2);
+  p.hold_s = uni(rng, 0.0, 0.2);
+  return p;
+}
+std::string kick_caption(const ActionParams& p) {
+  return "{kicks|kicks forward|does a front kick} with " + limb_words(p.limb, "leg", "legs") +
+         times_words(p.repetitions);
+}
+
+// ---- hop on one leg: the other leg is lifted behind, small jumps on the same spot
+constexpr double kHopDepth = 0.08;  // metres at height factor 1
+double hop_apex(const ActionParams& p) { return 0.05 + 0.05 * p.amplitude; }
+double hop_duration(const ActionParams& p, double hf) {
+  double t = 0.6 / p.tempo;
+  for (int k = 0; k < p.repetitions; ++k)
+    t = jump_plan(t, hop_apex(p) * hf, kHopDepth * hf, p.tempo * 1.5).end();
+  return t + 0.6 / p.tempo;
+}
+void hop_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const int st = limb_side(p.limb), fr = 1 - st;  // stance and free leg
+  const double lift_s = 0.6 / p.tempo;
+  const double r = pulse(t, 0.0, lift_s, c.duration_s - 2.0 * lift_s, lift_s);
+  JumpState js;
+  double t0 = lift_s;
+  for (int k = 0; k < p.repetitions; ++k) {
+    const JumpPlan j = jump_plan(t0, hop_apex(p) * c.hf, kHopDepth * c.hf, p.tempo * 1.5);
+    if (t < j.end()) {
+      js = jump_state(j, t);
+      break;
+    }
+    t0 = j.end();
+  }
+  d.pelvis_H = Vector3d(0.0, side_sign(st) * 0.85 * c.half_width * r, js.pelvis_dz);
+  d.pelvis = deg(6.0 * r);
+  // the free foot rises first (IK), then the knee bends: no scuff along the floor
+  d.leg[fr].hip = deg(15.0 * r * r);
+  d.leg[fr].knee = deg(75.0 * r * r);
+  d.leg[st].heel_rad = heel_pitch(*c.ch, st, js.heel_m);
+  for (int s = 0; s < 2; ++s) {
+    d.leg[s].lift_H =
+        Vector3d(0.0, 0.0, js.flight + 0.03 * c.hf * js.tuck + (s == fr ? 0.05 * c.hf * r : 0.0));
+    d.arm[s].shoulder = deg(15.0 * r, 18.0 * r);
+    d.arm[s].elbow = deg(45.0 * r);
+  }
+}
+ActionParams hop_sample(nn::Rng& rng) { return base_sample("hop", rng, true, false, 2, 5); }
+std::string hop_caption(const ActionParams& p) {
+  return "{hops|hops in place|hops up and down} on " + limb_words(p.limb, "foot", "feet") +
+         times_words(p.repetitions);
+}
+
+// ---- lunge: one foot steps forward, the body sinks, then the foot steps back
+double lunge_duration(const ActionParams& p, double) { return 4.0 * 0.7 / p.tempo + p.hold_s; }
+void lunge_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const int f = limb_side(p.limb), rear = 1 - f;
+  const double m = 0.7 / p.tempo, step = (0.4 + 0.2 * p.amplitude) * c.hf;
+  // the stepping foot: out over [0, m], back over [3m + hold, 4m + hold]
+  const auto swing = [&](double u, double& forward, double& rise) {
+    forward = s5((u - 0.2) / 0.6);
+    rise = s5(u / 0.25) * s5((1.0 - u) / 0.25);
+  };
+  double forward = 0.0, rise = 0.0;
+  const double back_t0 = 3.0 * m + p.hold_s;
+  if (t < m)
+    swing(t / m, forward, rise);
+  else if (t < back_t0)
+    forward = 1.0;
+  else {
+    swing((t - back_t0) / m, forward, rise);
+    forward = 1.0 - forward;
+  }
+  const double q = pulse(t, m, m, p.hold_s, m);
+  const double unload =
+      pulse(t, 0.0, 0.5 * m, 0.0, 0.5 * m) + pulse(t, back_t0, 0.5 * m, 0.0, 0.5 * m);
+  d.leg[f].lift_H = Vector3d(step * forward, 0.0, 0.07 * c.hf * rise);
+  d.leg[rear].heel_rad = 25.0 * kDeg * q;
+  d.pelvis_H = Vector3d(0.45 * step * (forward > 0.0 ? forward : 0.0) * (0.3 + 0.7 * q),
+                        side_sign(rear) * 0.35 * c.half_width * unload,
+                        -(0.16 + 0.12 * p.amplitude) * c.hf * q);
+  d.pelvis = deg(-3.0 * q);
+  for (int s = 0; s < 2; ++s) d.arm[s].elbow = deg(20.0 * q);
+}
+ActionParams lunge_sample(nn::Rng& rng) { return base_sample("lunge", rng, true, false, 1, 1); }
+std::string lunge_caption(const ActionParams& p) {
+  return "{lunges forward|does a lunge|steps into a lunge} with " +
+         limb_words(p.limb, "leg", "legs");
+}
+
+// ---- stretch: arms overhead, leaning from side to side
+double stretch_duration(const ActionParams& p, double) {
+  return 2.0 * 0.8 / p.tempo + p.repetitions * 2.0 / p.tempo + p.hold_s;
+}
+void stretch_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double m = 0.8 / p.tempo, period = 2.0 / p.tempo;
+  const double r = pulse(t, 0.0, m, c.duration_s - 2.0 * m, m);
+  const double bend = r * std::sin(2.0 * kPi * (t - m) / period);
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = deg(165.0 * r, 12.0 * r);
+    d.arm[s].elbow = deg(-5.0 * r);
+  }
+  d.spine = deg(-4.0 * r, 45.0 * p.amplitude * bend);
+  d.neck = deg(-5.0 * r, 10.0 * bend);
+  d.pelvis_H = Vector3d(0.0, -0.03 * c.hf * bend, 0.0);
+}
+ActionParams stretch_sample(nn::Rng& rng) {
+  return base_sample("stretch", rng, false, false, 1, 2);
+}
+std::string stretch_caption(const ActionParams&) {
+  return "{stretches|stretches their arms|stretches their arms over their head}{ and leans from "
+         "side to side| and bends to each side|}";
+}
+
+// ---- dance sway: the weight shifts from foot to foot with a bounce, arms bent
+double sway_duration(const ActionParams& p, double) {
+  return 2.0 * 0.5 + p.repetitions * 1.2 / p.tempo;
+}
+void sway_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double period = 1.2 / p.tempo;
+  const double r = pulse(t, 0.0, 0.5, c.duration_s - 1.0, 0.5);
+  const double phase = 2.0 * kPi * (t - 0.5) / period;
+  const double osc = r * std::sin(phase);
+  const double bounce = r * 0.5 * (1.0 - std::cos(2.0 * phase));
+  d.pelvis_H = c.hf * Vector3d(0.0, 0.06 * p.amplitude * osc, -0.03 * bounce);
+  d.pelvis = deg(0.0, 4.0 * osc);
+  d.spine = deg(3.0 * r, -8.0 * osc, 6.0 * osc);
+  d.neck = deg(0.0, 5.0 * osc);
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = deg(30.0 * r + 12.0 * side_sign(s) * osc, 18.0 * r);
+    d.arm[s].elbow = deg(70.0 * r);
+    d.leg[s].knee_out = 0.1 * r;
+  }
+}
+ActionParams sway_sample(nn::Rng& rng) {
+  return base_sample("dance_sway", rng, false, false, 2, 5);
+}
+std::string sway_caption(const ActionParams&) {
+  return "{sways|dances|sways from side to side|dances in place|sways to the music}";
+}
+
+// ---- throw overhand: wind up, throw, follow through (piecewise smoothstep keys)
+double keyed(double t, const std::vector<double>& times, const std::vector<double>& values) {
+  if (t <= times.front()) return values.front();
+  for (size_t i = 1; i < times.size(); ++i)
+    if (t < times[i])
+      return values[i - 1] +
+             (values[i] - values[i - 1]) * s5((t - times[i - 1]) / (times[i] - times[i - 1]));
+  return values.back();
+}
+double throw_duration(const ActionParams& p, double) {
+  return (0.7 + 0.3 + 0.3 + 0.9) / p.tempo + p.hold_s;
+}
+void throw_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const int s = limb_side(p.limb), o = 1 - s;
+  const double a = p.amplitude, sg = side_sign(s);
+  const double t1 = 0.7 / p.tempo + p.hold_s, t2 = t1 + 0.3 / p.tempo, t3 = t2 + 0.3 / p.tempo;
+  const std::vector<double> ts = {0.0, 0.7 / p.tempo, t1, t2, t3, c.duration_s};
+  const auto key = [&](double k1, double k2, double k3) {
+    return keyed(t, ts, {0.0, k1, k1, k2, k3, 0.0});
+  };
+  d.arm[s].shoulder =
+      deg(key(-10.0, 115.0 * a, 60.0), key(75.0, 40.0, 20.0), key(-55.0, 5.0, 25.0));
+  d.arm[s].elbow = deg(key(95.0, 10.0, 30.0));
+  d.arm[o].shoulder = deg(key(40.0, 20.0, 0.0), key(10.0, 5.0, 5.0));
+  d.arm[o].elbow = deg(key(40.0, 50.0, 30.0));
+  d.spine = deg(key(-8.0, 15.0, 22.0), 0.0, sg * key(22.0 * a, -15.0 * a, -25.0 * a));
+  d.pelvis = deg(0.0, 0.0, sg * key(8.0, -5.0, -8.0));
+  d.pelvis_H = c.hf * Vector3d(key(-0.03, 0.02, 0.03), 0.0, key(-0.01, -0.02, -0.02));
+}
+ActionParams throw_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("throw", rng, true, false, 1, 1);
+  p.hold_s = uni(rng, 0.0, 0.3);
+  return p;
+}
+std::string throw_caption(const ActionParams& p) {
+  return "{throws a ball|throws something|throws overhand|makes a throwing motion} with " +
+         limb_words(p.limb, "hand", "hands");
+}
+
+// ---- pick up from the floor: knees and hips bend, the hand reaches the floor, stand up
+double pickup_duration(const ActionParams& p, double) {
+  return 2.0 * 1.0 / p.tempo + 0.3 + p.hold_s;
+}
+void pickup_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double m = 1.0 / p.tempo;
+  const double q = pulse(t, 0.0, m, c.duration_s - 2.0 * m, m);
+  d.pelvis_H = q * c.hf * Vector3d(-0.12, 0.0, -0.44);
+  d.pelvis = deg(40.0 * q);
+  d.spine = deg(55.0 * q);
+  d.neck = deg(-12.0 * q);
+  for (int s = 0; s < 2; ++s) {
+    d.leg[s].knee_out = 0.35 * q;
+    d.arm[s].shoulder = deg(30.0 * q);
+  }
+  for (int s : limb_sides(p.limb)) {
+    d.arm[s].ik_w = q;
+    // beside the foot, just in front of the toes
+    d.arm[s].wrist_H = c.hf * Vector3d(c.toe_H[s].x() / c.hf + 0.06, side_sign(s) * 0.2, 0.1);
+    d.arm[s].pole_H = Vector3d(-1.0, 0.3, 0.2);
+  }
+}
+ActionParams pickup_sample(nn::Rng& rng) { return base_sample("pick_up", rng, true, true, 1, 1); }
+std::string pickup_caption(const ActionParams& p) {
+  return "{picks something up from the floor|picks up an object from the ground|bends down to pick "
+         "something up} with " +
+         limb_words(p.limb, "hand", "hands");
+}
+
+// ---- sit down on the ground and stand up: squat, sit back onto the floor with the knees up, stay,
+// and come back up the same way; the feet stay flat where they started
+double sit_duration(const ActionParams& p, double) { return 2.0 * 1.9 / p.tempo + p.hold_s; }
+void sit_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const double t1 = 1.0 / p.tempo, t2 = 1.9 / p.tempo, t3 = t2 + p.hold_s, t4 = t3 + 0.9 / p.tempo;
+  const std::vector<double> ts = {0.0, t1, t2, t3, t4, c.duration_s};
+  const auto key = [&](double squat, double seated) {
+    return keyed(t, ts, {0.0, squat, seated, seated, squat, 0.0});
+  };
+  const double hf = c.hf;
+  d.pelvis_H = Vector3d(hf * key(-0.15, -0.66), 0.0,
+                        key(0.5 * hf - c.pelvis_z, kSitPelvisZ * hf - c.pelvis_z));
+  d.pelvis = deg(key(30.0, -28.0));
+  d.spine = deg(key(15.0, 34.0));
+  d.neck = deg(key(-15.0, -4.0));
+  for (int s = 0; s < 2; ++s) {
+    d.leg[s].knee_out = key(0.2, 0.05);
+    d.arm[s].shoulder = deg(key(60.0, 40.0), key(0.0, 8.0));
+    d.arm[s].elbow = deg(key(20.0, 35.0));
+  }
+}
+ActionParams sit_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("sit_down", rng, false, false, 1, 1);
+  p.tempo = uni(rng, 0.75, 1.1);
+  p.hold_s = uni(rng, 0.5, 2.5);
+  return p;
+}
+std::string sit_caption(const ActionParams&) {
+  return "{sits down on the ground|sits down on the floor|sits on the ground} {and stands back "
+         "up|and then gets up|and gets back up}";
+}
+
+// ---- the registry ---------------------------------------------------------------------------
+
+const std::vector<ActionDef>& action_defs() {
+  static const std::vector<ActionDef> defs = {
+      {"wave", true, wave_sample, wave_caption, wave_duration, wave_control},
+      {"raise_arms", true, raise_sample, raise_caption, raise_duration, raise_control},
+      {"clap", false, clap_sample, clap_caption, clap_duration, clap_control},
+      {"punch", true, punch_sample, punch_caption, punch_duration, punch_control},
+      {"squat", false, squat_sample, squat_caption, squat_duration, squat_control},
+      {"crouch", false, crouch_sample, crouch_caption, crouch_duration, crouch_control},
+      {"bow", false, bow_sample, bow_caption, bow_duration, bow_control},
+      {"jump", false, jump_sample, jump_caption, jump_duration, jump_control},
+      {"kick", true, kick_sample, kick_caption, kick_duration, kick_control},
+      {"hop", true, hop_sample, hop_caption, hop_duration, hop_control},
+      {"lunge", true, lunge_sample, lunge_caption, lunge_duration, lunge_control},
+      {"stretch", false, stretch_sample, stretch_caption, stretch_duration, stretch_control},
+      {"dance_sway", false, sway_sample, sway_caption, sway_duration, sway_control},
+      {"throw", true, throw_sample, throw_caption, throw_duration, throw_control},
+      {"pick_up", true, pickup_sample, pickup_caption, pickup_duration, pickup_control},
+      {"sit_down", false, sit_sample, sit_caption, sit_duration, sit_control},
+  };
+  return defs;
+}
+
+const ActionDef& action_def(std::string_view name) {
+  for (const ActionDef& def : action_defs())
+    if (name == def.name) return def;
+  fail("actions", "unknown action '" + std::string(name) + "'");
+}
+
+// the ranges the actions are tuned and tested for (see actions.h)
+void validate(const ActionParams& p) {
+  if (!(p.tempo >= 0.7 && p.tempo <= 1.4)) fail("actions", "tempo out of range [0.7, 1.4]");
+  if (!(p.amplitude >= 0.5 && p.amplitude <= 1.0))
+    fail("actions", "amplitude out of range [0.5, 1]");
+  if (!(p.hold_s >= 0.0 && p.hold_s <= 3.0)) fail("actions", "hold_s out of range [0, 3]");
+  if (p.repetitions < 1 || p.repetitions > 6) fail("actions", "repetitions out of range [1, 6]");
+  if (p.variant < 0 || p.variant > 1) fail("actions", "variant out of range [0, 1]");
+}
+
+Ctx make_ctx(const Character& ch, const ActionParams& p, const ActionDef& def) {
+  Ctx c;
+  c.ch = &ch;
+  c.p = p;
+  c.hf = ch.height_factor;
+  c.duration_s = def.duration(p, c.hf);
+  c.pelvis_z = standing_pelvis_z(ch);
+  c.arm_m = std::min(ch.upper_arm_m[0] + ch.forearm_m[0], ch.upper_arm_m[1] + ch.forearm_m[1]);
+  c.half_width = kHalfWidth * c.hf;
+  for (int s = 0; s < 2; ++s) c.toe_H[s] = toe_H_of(ch, s);
+  const Pose stand = build_pose(c, Placement{}, Ctl{});
+  const auto p_W = fk_frame(ch.skeleton, stand);
+  c.shoulder_H[0] = p_W[kLeftShoulder];
+  c.shoulder_H[1] = p_W[kRightShoulder];
+  return c;
+}
+
+std::vector<Pose> generate_def(const ActionDef& def, const Character& ch, const ActionParams& p,
+                               const Placement& pl, nn::Rng& rng) {
+  validate(p);
+  Ctx c = make_ctx(ch, p, def);
+  c.style = uni(rng, -1.0, 1.0);
+  const int64_t frames = static_cast<int64_t>(std::ceil(c.duration_s * kActionFps)) + 1;
+  c.duration_s = static_cast<double>(frames - 1) / kActionFps;
+  std::vector<Pose> poses;
+  poses.reserve(frames);
+  for (int64_t f = 0; f < frames; ++f) {
+    Ctl d;
+    def.control(c, static_cast<double>(f) / kActionFps, d);
+    poses.push_back(build_pose(c, pl, d));
+  }
+  return poses;
+}
+
+const char* limb_name(Limb limb) {
+  return limb == Limb::kLeft ? "left" : limb == Limb::kRight ? "right" : "both";
+}
+
+}  // namespace
+
+const std::vector<ActionInfo>& single_actions() {
+  static const std::vector<ActionInfo> infos = [] {
+    std::vector<ActionInfo> out;
+    for (const ActionDef& def : action_defs()) {
+      ActionInfo info;
+      info.name = def.name;
+      info.sided = def.sided;
+      info.sample_params = def.sample;
+      info.caption = def.caption;
+      const ActionDef* d = &def;
+      info.generate = [d](const Character& ch, const ActionParams& p, const Placement& pl,
+                          nn::Rng& rng) { return generate_def(*d, ch, p, pl, rng); };
+      out.push_back(std::move(info));
+    }
+    return out;
+  }();
+  return infos;
+}
+
+const ActionInfo& single_action(std::string_view name) {
+  for (const ActionInfo& info : single_actions())
+    if (name == info.name) return info;
+  fail("actions", "unknown action '" + std::string(name) + "'");
+}
+
+std::vector<Pose> action_generate(const Character& character, const ActionParams& params,
+                                  const Placement& placement, nn::Rng& rng) {
+  return generate_def(action_def(params.action), character, params, placement, rng);
+}
+
+std::string action_caption(const ActionParams& params) {
+  return action_def(params.action).caption(params);
+}
+
+Pose action_standing_pose(const Character& character, const Placement& placement) {
+  ActionParams p;
+  p.action = "squat";
+  const Ctx c = make_ctx(character, p, action_def("squat"));
+  return build_pose(c, placement, Ctl{});
+}
+
+Vector3d action_standing_toe(const Character& character, const Placement& placement, Side side) {
+  const int s = side == Side::kLeft ? 0 : 1;
+  return Vector3d(placement.p_W.x(), placement.p_W.y(), 0.0) +
+         heading_rotation(placement.heading_rad) * toe_H_of(character, s);
+}
+
+nlohmann::json params_json(const ActionParams& p) {
+  return {{"action", p.action},   {"limb", limb_name(p.limb)},
+          {"variant", p.variant}, {"repetitions", p.repetitions},
+          {"tempo", p.tempo},     {"amplitude", p.amplitude},
+          {"hold_s", p.hold_s}};
+}
+
+ActionParams params_from_json(const nlohmann::json& j) {
+  try {
+    ActionParams p;
+    p.action = j.at("action").get<std::string>();
+    const std::string limb = j.at("limb").get<std::string>();
+    if (limb == "left")
+      p.limb = Limb::kLeft;
+    else if (limb == "right")
+      p.limb = Limb::kRight;
+    else if (limb == "both")
+      p.limb = Limb::kBoth;
+    else
+      fail("params_from_json", "bad limb '" + limb + "'");
+    p.variant = j.at("variant").get<int>();
+    p.repetitions = j.at("repetitions").get<int>();
+    p.tempo = j.at("tempo").get<double>();
+    p.amplitude = j.at("amplitude").get<double>();
+    p.hold_s = j.at("hold_s").get<double>();
+    return p;
+  } catch (const nlohmann::json::exception& e) {
+    fail("params_from_json", e.what());
+  }
+}
+
+}  // namespace umf::corpus
