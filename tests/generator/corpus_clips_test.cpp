@@ -83,3 +83,43 @@ TEST(CorpusClipsTest, CaptionsFollowTheParameters) {
 
 }  // namespace
 }  // namespace umf::corpus
+
+namespace umf::corpus {
+namespace {
+
+TEST(CorpusClipsTest, ActionClipsAreValidSequencesWithCaptions) {
+  const text::Vocab vocab =
+      text::Vocab::load(test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab");
+  std::set<std::string> names;
+  int sequences = 0;
+  for (int64_t i = 0; i < 40; ++i) {
+    nn::Rng rng(clip_seed(2, i));
+    const GeneratedClip clip = generate_action_clip(rng);
+    ASSERT_EQ(clip.scene.num_people(), 1);
+    const Motion& m = clip.scene.people[0];
+    EXPECT_GE(m.duration_s(), 2.0 - 1e-9) << i;
+    EXPECT_LE(m.duration_s(), 10.0 + 1e-9) << i;
+    const MotionMetrics metrics = motion_metrics(m);
+    EXPECT_LE(metrics.bone_length_range_max_m, 1e-4) << i;
+    EXPECT_GE(metrics.min_z_m, -1e-6) << i;
+    EXPECT_LE(metrics.skating_ratio, 0.05) << i;
+    EXPECT_LE(metrics.jitter_mean_m_per_s3, 150.0) << i;
+    EXPECT_GE(clip.scene.texts.size(), 3u) << i;
+    for (const std::string& caption : clip.scene.texts)
+      EXPECT_TRUE(vocab.encode(caption).unknown.empty()) << caption;
+    const auto& actions = clip.actions[0];
+    sequences += actions.size() > 1;
+    for (const auto& a : actions) names.insert(a["name"].get<std::string>());
+    if (actions.size() > 1) {  // a sequence is captioned as one
+      for (const std::string& caption : clip.scene.texts)
+        EXPECT_TRUE(caption.find("then") != std::string::npos ||
+                    caption.find("after that") != std::string::npos)
+            << caption;
+    }
+  }
+  EXPECT_GE(names.size(), 10u);
+  EXPECT_GE(sequences, 4);
+}
+
+}  // namespace
+}  // namespace umf::corpus

@@ -84,6 +84,68 @@ nlohmann::json locomotion_params_json(const LocomotionParams& p) {
           {"heading_rad", p.heading_rad}};
 }
 
+namespace {
+
+constexpr double kMinClipSeconds = 2.0;
+constexpr double kMaxClipSeconds = 10.0;
+
+// Draws `count` distinct captions from make_caption (a few extra tries for duplicates).
+template <typename MakeCaption>
+std::vector<std::string> distinct_captions(int count, MakeCaption&& make_caption) {
+  std::vector<std::string> out;
+  for (int i = 0; i < count * 4 && static_cast<int>(out.size()) < count; ++i) {
+    std::string caption = make_caption();
+    if (std::find(out.begin(), out.end(), caption) == out.end()) out.push_back(std::move(caption));
+  }
+  return out;
+}
+
+}  // namespace
+
+GeneratedClip generate_action_clip(nn::Rng& rng, int captions) {
+  const Character character =
+      character_make(rng.uniform(float(kMinHeightFactor), float(kMaxHeightFactor)));
+  Placement placement;
+  placement.p_W = Eigen::Vector2d(rng.uniform(-2.f, 2.f), rng.uniform(-2.f, 2.f));
+  placement.heading_rad = rng.uniform(-3.14159265f, 3.14159265f);
+  const int wanted = rng.uniform() < 0.7f ? 1 : (rng.uniform() < 0.67f ? 2 : 3);
+  const auto& actions = single_actions();
+  const int max_frames = static_cast<int>(kMaxClipSeconds * kActionFps) + 1;
+
+  std::vector<Pose> poses;
+  std::vector<ActionParams> done;
+  // add actions until `wanted` are in (and the clip lasts at least 2 s), never beyond 10 s
+  for (int attempt = 0; attempt < 20 && (static_cast<int>(done.size()) < wanted ||
+                                         poses.size() < kMinClipSeconds * kActionFps + 1);
+       ++attempt) {
+    if (done.size() >= 3) break;
+    const ActionInfo& info = actions[rng.below(actions.size())];
+    const ActionParams params = info.sample_params(rng);
+    std::vector<Pose> next = info.generate(character, params, placement, rng);
+    const size_t joined = poses.empty() ? next.size() : poses.size() + next.size() - 1;
+    if (joined > static_cast<size_t>(max_frames)) continue;  // too long: draw another
+    poses.insert(poses.end(), next.begin() + (poses.empty() ? 0 : 1), next.end());
+    done.push_back(params);
+  }
+  // still short of 2 s (only very quick actions drawn): stand still at the end
+  while (poses.size() < kMinClipSeconds * kActionFps + 1) poses.push_back(poses.back());
+
+  GeneratedClip clip;
+  clip.scene.people.push_back(motion_from_poses(character, poses, kActionFps));
+  clip.scene.source = {{"kind", "umf-corpus"}, {"generator", "actions"}};
+  clip.scene.texts = distinct_captions(captions, [&] {
+    std::vector<std::string> phrases;
+    for (const ActionParams& params : done)
+      phrases.push_back(expand_template(action_caption(params), rng));
+    return sentence(singular_subject(rng), join_sequence(phrases, rng));
+  });
+  nlohmann::json person = nlohmann::json::array();
+  for (const ActionParams& params : done)
+    person.push_back({{"name", params.action}, {"params", params_json(params)}});
+  clip.actions = nlohmann::json::array({person});
+  return clip;
+}
+
 GeneratedClip generate_locomotion_clip(nn::Rng& rng, int captions) {
   // kinds weighted towards forward travel, as in real captioned data
   static const LocomotionKind kKinds[] = {
@@ -100,13 +162,8 @@ GeneratedClip generate_locomotion_clip(nn::Rng& rng, int captions) {
   clip.scene.people.push_back(std::move(result.motion));
   clip.scene.source = {{"kind", "umf-corpus"}, {"generator", "locomotion"}};
   const std::string verbs = locomotion_caption_template(params);
-  for (int i = 0; i < captions * 4 && static_cast<int>(clip.scene.texts.size()) < captions; ++i) {
-    const std::string caption =
-        sentence(singular_subject(rng), expand_template(verbs, rng));
-    if (std::find(clip.scene.texts.begin(), clip.scene.texts.end(), caption) ==
-        clip.scene.texts.end())
-      clip.scene.texts.push_back(caption);
-  }
+  clip.scene.texts = distinct_captions(
+      captions, [&] { return sentence(singular_subject(rng), expand_template(verbs, rng)); });
   clip.actions = nlohmann::json::array(
       {nlohmann::json::array({{{"name", locomotion_action_name(params)},
                                {"params", locomotion_params_json(params)}}})});

@@ -3,14 +3,16 @@
 // clip_seed(S, i), so a corpus is the same whatever the thread count or the order of work.
 //
 // So far: single-person locomotion clips (walk, jog, run straight or curved, backwards,
-// sideways, turn in place, stand idle) with captions from templates that follow the parameters
-// (speed words for the gait and speed, left/right and clockwise for turns, sideways direction).
+// sideways, turn in place, stand idle) and in-place action clips (actions.h, alone or in
+// sequences of two or three), with captions from templates that follow the parameters (speed
+// words, left/right and clockwise for turns, the side of sided actions, the order of actions).
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "umf/generator/corpus/actions.h"
 #include "umf/generator/corpus/locomotion.h"
 #include "umf/generator/nn/rng.h"
 #include "umf/motion/motion.h"
@@ -34,6 +36,11 @@ std::string locomotion_action_name(const LocomotionParams& params);
 
 // The params as JSON (for meta.json's "actions").
 nlohmann::json locomotion_params_json(const LocomotionParams& params);
+
+// A single-person clip of one to three in-place actions one after the other (every action starts
+// and ends in the standing pose at one placement, so they chain without seams), 2 to 10 s, with
+// captions that name them in order ("squats, then jumps").
+GeneratedClip generate_action_clip(nn::Rng& rng, int captions = 3);
 
 // A single-person locomotion clip of a random kind, gait and parameters, with `captions`
 // distinct captions (fewer only if the templates cannot make that many).
