@@ -42,6 +42,15 @@ nlohmann::json locomotion_params_json(const LocomotionParams& params);
 // captions that name them in order ("squats, then jumps").
 GeneratedClip generate_action_clip(nn::Rng& rng, int captions = 3);
 
+// The two-person interactions composed so far from locomotion and in-place actions, with both
+// roles: "walk_side_by_side", "follow", "wave_at_each_other", "bow_to_each_other",
+// "dance_facing". Persons never overlap (their body capsules stay apart).
+const std::vector<std::string>& composed_interactions();
+
+// A two-person clip of one of composed_interactions() (`name` empty: a random one).
+GeneratedClip generate_interaction_clip(nn::Rng& rng, const std::string& name = "",
+                                        int captions = 3);
+
 // A single-person locomotion clip of a random kind, gait and parameters, with `captions`
 // distinct captions (fewer only if the templates cannot make that many).
 GeneratedClip generate_locomotion_clip(nn::Rng& rng, int captions = 3);
