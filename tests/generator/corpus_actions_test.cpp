@@ -368,3 +368,23 @@ TEST(CorpusActionsTest, FeetStayWhereTheyStarted) {
 
 }  // namespace
 }  // namespace umf::corpus
+
+namespace umf::corpus {
+namespace {
+
+// One arm goes out to the side, not "to the sides" (a caption bug once).
+TEST(CorpusActionsTest, RaiseArmsCaptionCountsTheArms) {
+  ActionParams p;
+  p.action = "raise_arms";
+  p.variant = 1;
+  p.limb = Limb::kLeft;
+  for (const std::string& s : all_expansions(action_caption(p)))
+    EXPECT_EQ(s.find("sides"), std::string::npos) << s;
+  p.limb = Limb::kBoth;
+  for (const std::string& s : all_expansions(action_caption(p)))
+    EXPECT_TRUE(s.find("sides") != std::string::npos || s.find("sideways") != std::string::npos)
+        << s;
+}
+
+}  // namespace
+}  // namespace umf::corpus

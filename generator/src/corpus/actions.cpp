@@ -378,8 +378,11 @@ ActionParams raise_sample(nn::Rng& rng) {
 }
 std::string raise_caption(const ActionParams& p) {
   const std::string arms = limb_words(p.limb, "arm", "arms");
-  const std::string where = p.variant == 0 ? "{ over their head| above their head| up|}"
-                                           : "{ out to the sides| to the sides| sideways}";
+  // one arm goes out to the side, both arms to the sides
+  const std::string sides = p.limb == Limb::kBoth ? "sides" : "side";
+  const std::string where = p.variant == 0
+                                ? "{ over their head| above their head| up|}"
+                                : "{ out to the " + sides + "| to the " + sides + "| sideways}";
   return "{raises|lifts|puts up} " + arms + where;
 }
 
