@@ -16,6 +16,10 @@ std::filesystem::path shared_data_dir() {
 std::filesystem::path source_dir() { return UMF_SOURCE_DIR; }
 std::filesystem::path cli_path() { return UMF_CLI_PATH; }
 
+std::filesystem::path bundled_vocab_path() {
+  return source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab";
+}
+
 std::filesystem::path scratch_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = std::string(info->test_suite_name()) + "." + info->name();

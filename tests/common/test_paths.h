@@ -19,6 +19,9 @@ std::filesystem::path shared_data_dir();
 std::filesystem::path source_dir();
 std::filesystem::path cli_path();
 
+// The bundled word-vector vocabulary in the source tree.
+std::filesystem::path bundled_vocab_path();
+
 // A fresh, empty folder for this test (removed at the start of the next run of the same test).
 std::filesystem::path scratch_dir();
 

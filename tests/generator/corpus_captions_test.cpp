@@ -56,7 +56,7 @@ TEST(CorpusCaptionsTest, SequencesAndSentences) {
 // Every word a subject or a sequence can produce is in the bundled vocabulary.
 TEST(CorpusCaptionsTest, SubjectWordsAreInTheVocabulary) {
   const text::Vocab vocab =
-      text::Vocab::load(test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab");
+      text::Vocab::load(test::bundled_vocab_path());
   std::vector<std::string> texts = all_expansions(singular_subject_template());
   for (int n = 2; n <= 16; ++n)
     for (const std::string& s : all_expansions(group_subject_template(n))) texts.push_back(s);

@@ -16,7 +16,7 @@ namespace {
 
 TEST(CorpusClipsTest, LocomotionClipsAreValidAndCaptioned) {
   const text::Vocab vocab =
-      text::Vocab::load(test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab");
+      text::Vocab::load(test::bundled_vocab_path());
   std::set<std::string> names;
   for (int64_t i = 0; i < 40; ++i) {
     nn::Rng rng(clip_seed(1, i));
@@ -41,7 +41,7 @@ TEST(CorpusClipsTest, LocomotionClipsAreValidAndCaptioned) {
 // Every word any locomotion template can produce is in the vocabulary.
 TEST(CorpusClipsTest, EveryLocomotionCaptionWordIsKnown) {
   const text::Vocab vocab =
-      text::Vocab::load(test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab");
+      text::Vocab::load(test::bundled_vocab_path());
   for (int kind = 0; kind <= 5; ++kind)
     for (int gait = 0; gait < 3; ++gait)
       for (bool left : {false, true}) {
@@ -90,7 +90,7 @@ namespace {
 
 TEST(CorpusClipsTest, ActionClipsAreValidSequencesWithCaptions) {
   const text::Vocab vocab =
-      text::Vocab::load(test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab");
+      text::Vocab::load(test::bundled_vocab_path());
   std::set<std::string> names;
   int sequences = 0;
   for (int64_t i = 0; i < 40; ++i) {
@@ -130,7 +130,7 @@ namespace {
 
 TEST(CorpusClipsTest, ComposedInteractionsKeepPeopleApartAndDescribeBoth) {
   const text::Vocab vocab =
-      text::Vocab::load(test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab");
+      text::Vocab::load(test::bundled_vocab_path());
   for (const std::string& name : composed_interactions())
     for (int64_t i = 0; i < 6; ++i) {
       nn::Rng rng(clip_seed(5, i));

@@ -31,8 +31,6 @@ Scene standing_scene(int people, int64_t frames) {
   return scene;
 }
 
-fs::path bundled_vocab() { return test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab"; }
-
 TEST(CorpusIoTest, CaptionLinesFollowHumanMl3d) {
   EXPECT_EQ(caption_line("A person walks, then waves."),
             "A person walks, then waves.#a person walks , then waves .#0.0#0.0");
@@ -72,7 +70,7 @@ TEST(CorpusIoTest, WrittenClipsReadBackWithActionsAndStats) {
   EXPECT_EQ(back.texts, a.texts);
   EXPECT_EQ(back.extra_meta["actions"][0][0]["name"], "walk");
 
-  const text::Vocab vocab = text::Vocab::load(bundled_vocab());
+  const text::Vocab vocab = text::Vocab::load(test::bundled_vocab_path());
   const CorpusStats stats = corpus_stats(root, &vocab);
   EXPECT_EQ(stats.clips, 2);
   EXPECT_EQ(stats.clips_per_people.at(1), 1);
@@ -111,7 +109,7 @@ TEST(CorpusIoTest, StatsReportMissingWords) {
   a.texts = {"a person zorbles twice."};
   corpus_write_clip(root, "a", a, nlohmann::json());
   corpus_append_split(root, "train", {"a"});
-  const text::Vocab vocab = text::Vocab::load(bundled_vocab());
+  const text::Vocab vocab = text::Vocab::load(test::bundled_vocab_path());
   const CorpusStats stats = corpus_stats(root, &vocab);
   EXPECT_EQ(stats.missing_words, std::vector<std::string>{"zorbles"});
 }

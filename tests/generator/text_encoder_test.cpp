@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "gradcheck.h"
+#include "test_paths.h"
 
 namespace umf::text {
 namespace {
@@ -96,12 +97,8 @@ TEST(TextEncoderTest, EmptyTextIsOneLearnedNullCondition) {
   for (int c = 0; c < C; ++c) EXPECT_NEAR(bare.out[c], acts.out[c], 1e-6);
 }
 
-std::filesystem::path bundled_vocab() {
-  return std::filesystem::path(UMF_SOURCE_DIR) / "models" / "vocab" / "wink-sg100d-30k.vocab";
-}
-
 TEST(TextEncoderTest, EmbedsTextsWithTheBundledVocabulary) {
-  const Vocab vocab = Vocab::load(bundled_vocab());
+  const Vocab vocab = Vocab::load(test::bundled_vocab_path());
   const WordBatch batch =
       embed_texts(vocab, {"A person walks forward.", "", "two people bow"}, 4);
   EXPECT_EQ(batch.B, 3);

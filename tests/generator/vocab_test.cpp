@@ -612,10 +612,6 @@ TEST(VocabBuildTest, RefusesInconsistentJson) {
 
 // ---- the bundled vocabulary ----
 
-fs::path bundled_path() {
-  return test::source_dir() / "models" / "vocab" / "wink-sg100d-30k.vocab";
-}
-
 std::vector<std::string> caption_lines(const fs::path& path) {
   std::vector<std::string> lines;
   std::ifstream in(path);
@@ -629,7 +625,7 @@ std::vector<std::string> caption_lines(const fs::path& path) {
 }
 
 TEST(VocabBundledTest, LoadsAndHasMotionWords) {
-  const Vocab vocab = Vocab::load(bundled_path());
+  const Vocab vocab = Vocab::load(test::bundled_vocab_path());
   EXPECT_GE(vocab.size(), 30000);
   EXPECT_EQ(vocab.dim(), 100);
   EXPECT_EQ(vocab.dtype(), VocabDType::kF16);
@@ -659,7 +655,7 @@ TEST(VocabBundledTest, LoadsAndHasMotionWords) {
 
 TEST(VocabBundledTest, EverySharedCaptionEncodesWithoutUnknownWords) {
   UMF_REQUIRE_SHARED_DATA();
-  const Vocab vocab = Vocab::load(bundled_path());
+  const Vocab vocab = Vocab::load(test::bundled_vocab_path());
   int captions = 0;
   for (const fs::path& file : {test::shared_data_dir() / "humanml3d" / "000000_texts.txt",
                                test::shared_data_dir() / "intergen" / "prompts.txt"}) {

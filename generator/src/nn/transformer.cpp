@@ -431,18 +431,22 @@ void encoder_stack_backward(float* dinp, ParamStore& store, TransformerScratch& 
   add_into(dinp, s.dx.data(), n);
 }
 
-SkipEncoder add_skip_encoder(ParamStore& store, const std::string& prefix,
-                             const TransformerDims& dims, int layers) {
+namespace {
+
+// Registers a SkipTransformer's parameters in execution order; add_layer(store, prefix, dims)
+// adds one encoder or decoder layer (the only difference between the two networks).
+template <typename Net, typename AddLayer>
+Net add_skip_net(ParamStore& store, const std::string& prefix, const TransformerDims& dims,
+                 int layers, AddLayer&& add_layer) {
   const int half = half_layers(layers);
-  SkipEncoder net;
+  Net net;
   net.dims = dims;
   for (int i = 0; i < half; ++i)
-    net.input_blocks.push_back(
-        add_encoder_layer(store, prefix + ".input_blocks." + std::to_string(i), dims));
-  net.middle_block = add_encoder_layer(store, prefix + ".middle_block", dims);
+    net.input_blocks.push_back(add_layer(store, prefix + ".input_blocks." + std::to_string(i), dims));
+  net.middle_block = add_layer(store, prefix + ".middle_block", dims);
   for (int i = 0; i < half; ++i)
     net.output_blocks.push_back(
-        add_encoder_layer(store, prefix + ".output_blocks." + std::to_string(i), dims));
+        add_layer(store, prefix + ".output_blocks." + std::to_string(i), dims));
   for (int i = 0; i < half; ++i)
     net.linear_blocks.push_back(
         add_linear(store, prefix + ".linear_blocks." + std::to_string(i), 2 * dims.C, dims.C));
@@ -450,23 +454,16 @@ SkipEncoder add_skip_encoder(ParamStore& store, const std::string& prefix,
   return net;
 }
 
+}  // namespace
+
+SkipEncoder add_skip_encoder(ParamStore& store, const std::string& prefix,
+                             const TransformerDims& dims, int layers) {
+  return add_skip_net<SkipEncoder>(store, prefix, dims, layers, add_encoder_layer);
+}
+
 SkipDecoder add_skip_decoder(ParamStore& store, const std::string& prefix,
                              const TransformerDims& dims, int layers) {
-  const int half = half_layers(layers);
-  SkipDecoder net;
-  net.dims = dims;
-  for (int i = 0; i < half; ++i)
-    net.input_blocks.push_back(
-        add_decoder_layer(store, prefix + ".input_blocks." + std::to_string(i), dims));
-  net.middle_block = add_decoder_layer(store, prefix + ".middle_block", dims);
-  for (int i = 0; i < half; ++i)
-    net.output_blocks.push_back(
-        add_decoder_layer(store, prefix + ".output_blocks." + std::to_string(i), dims));
-  for (int i = 0; i < half; ++i)
-    net.linear_blocks.push_back(
-        add_linear(store, prefix + ".linear_blocks." + std::to_string(i), 2 * dims.C, dims.C));
-  net.norm = add_layernorm(store, prefix + ".norm", dims.C);
-  return net;
+  return add_skip_net<SkipDecoder>(store, prefix, dims, layers, add_decoder_layer);
 }
 
 namespace {
