@@ -134,6 +134,16 @@ std::vector<std::string> distinct_expansions(std::string_view pattern, size_t co
   return out;
 }
 
+std::vector<std::string> distinct_captions(int count,
+                                           const std::function<std::string()>& make_caption) {
+  std::vector<std::string> out;
+  for (int i = 0; i < count * 4 && static_cast<int>(out.size()) < count; ++i) {
+    std::string caption = make_caption();
+    if (std::find(out.begin(), out.end(), caption) == out.end()) out.push_back(std::move(caption));
+  }
+  return out;
+}
+
 std::string_view singular_subject_template() {
   return "{a person|someone|a man|a woman|the person|a human|an individual|a figure}";
 }

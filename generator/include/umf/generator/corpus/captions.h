@@ -7,6 +7,7 @@
 // composed here, so every caption of the corpus comes from a finite, checkable set of words.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,6 +26,11 @@ std::vector<std::string> all_expansions(std::string_view pattern, size_t limit =
 // Up to `count` distinct expansions (fewer when the template has fewer), in draw order.
 std::vector<std::string> distinct_expansions(std::string_view pattern, size_t count,
                                              nn::Rng& rng);
+
+// Up to `count` distinct captions drawn from make_caption (4 * count draws at most: a template
+// with few expansions gives fewer).
+std::vector<std::string> distinct_captions(int count,
+                                           const std::function<std::string()>& make_caption);
 
 // A singular subject: "a person", "someone", "a man", ...
 std::string singular_subject(nn::Rng& rng);

@@ -2,10 +2,11 @@
 // parameters) that made it. Clip i of a corpus with seed S is generated from its own seed
 // clip_seed(S, i), so a corpus is the same whatever the thread count or the order of work.
 //
-// So far: single-person locomotion clips (walk, jog, run straight or curved, backwards,
-// sideways, turn in place, stand idle) and in-place action clips (actions.h, alone or in
-// sequences of two or three), with captions from templates that follow the parameters (speed
-// words, left/right and clockwise for turns, the side of sided actions, the order of actions).
+// Single-person locomotion clips (walk, jog, run straight or curved, backwards, sideways, turn in
+// place, stand idle) and in-place action clips (actions.h, alone or in sequences of two or
+// three), with captions from templates that follow the parameters (speed words, left/right and
+// clockwise for turns, the side of sided actions, the order of actions). Two-person
+// interactions are in interactions.h.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -18,6 +19,9 @@
 #include "umf/motion/motion.h"
 
 namespace umf::corpus {
+
+inline constexpr double kMinClipSeconds = 2.0;   // shortest corpus clip
+inline constexpr double kMaxClipSeconds = 10.0;  // longest corpus clip
 
 struct GeneratedClip {
   Scene scene;              // N persons in W; scene.texts = the captions (at least 3)
@@ -41,15 +45,6 @@ nlohmann::json locomotion_params_json(const LocomotionParams& params);
 // and ends in the standing pose at one placement, so they chain without seams), 2 to 10 s, with
 // captions that name them in order ("squats, then jumps").
 GeneratedClip generate_action_clip(nn::Rng& rng, int captions = 3);
-
-// The two-person interactions composed so far from locomotion and in-place actions, with both
-// roles: "walk_side_by_side", "follow", "wave_at_each_other", "bow_to_each_other",
-// "dance_facing". Persons never overlap (their body capsules stay apart).
-const std::vector<std::string>& composed_interactions();
-
-// A two-person clip of one of composed_interactions() (`name` empty: a random one).
-GeneratedClip generate_interaction_clip(nn::Rng& rng, const std::string& name = "",
-                                        int captions = 3);
 
 // A single-person locomotion clip of a random kind, gait and parameters, with `captions`
 // distinct captions (fewer only if the templates cannot make that many).
