@@ -22,6 +22,7 @@
 #include <limits>
 
 #include "test_paths.h"
+#include "umf/generator/corpus/actions.h"
 #include "umf/motion/error.h"
 #include "umf/motion/importers.h"
 
@@ -324,6 +325,135 @@ TEST(CorpusLocomotionTest, RejectsBadParams) {
   p.kind = LocomotionKind::kCurved;
   p.turn_radius_m = 0.2;
   EXPECT_THROW(locomotion_synthesize(p, GaitStyle{}), Error);
+}
+
+// max joint distance between two poses, metres
+double pose_distance(const Character& ch, const Pose& a, const Pose& b) {
+  const auto pa = fk_frame(ch.skeleton, a), pb = fk_frame(ch.skeleton, b);
+  double d = 0.0;
+  for (int j = 0; j < kNumJoints; ++j) d = std::max(d, (pa[j] - pb[j]).norm());
+  return d;
+}
+
+// Starting from and stopping in the standing pose of actions.h: every kind, start only, end
+// only and both; the first / last pose is action_standing_pose (1e-9 m), the last 0.25 s hold
+// still, and the clip stays physically valid with the walking jerk bounds.
+TEST(CorpusLocomotionTest, StartsAndEndsInTheStandingPose) {
+  std::printf("%-14s %5s %9s %9s %8s %9s %6s %8s\n", "kind", "mode", "lowest_m", "slide_mm",
+              "skating", "jerk", "clamp", "dist_m");
+  for (const Case& c : kCases) {
+    for (int mode = 1; mode <= 3; ++mode) {
+      Metrics worst;
+      worst.lowest_z_m = 1e9;
+      double dist = 0.0;
+      int clamped = 0;
+      for (uint64_t seed : kSeeds) {
+        nn::Rng rng(0);
+        LocomotionParams p = sample(c, seed + 10 * mode, rng);
+        p.start_standing = mode & 1;
+        p.end_standing = mode & 2;
+        p.duration_s = std::max(p.duration_s, 3.0);
+        const LocomotionResult r = locomotion_generate(p, rng);
+        SCOPED_TRACE(std::string(c.name) + " mode " + std::to_string(mode) + " seed " +
+                     std::to_string(seed));
+        const Metrics k = measure(r.motion, &r.character.skeleton);
+        EXPECT_LE(k.bone_dev_m, 1e-4);
+        EXPECT_GE(k.lowest_z_m, 0.0);
+        EXPECT_LE(k.slide_mm, 2.0);
+        EXPECT_LE(k.skating, 0.05);
+        EXPECT_LE(k.jerk, jerk_bound(c.gait));
+        EXPECT_EQ(r.ik_clamped, 0);
+        for (size_t t = 0; t < r.poses.size(); ++t) {
+          const std::vector<int> v = pose_range_violations(r.poses[t]);
+          EXPECT_TRUE(v.empty()) << "frame " << t << " joint " << (v.empty() ? -1 : v[0]);
+          if (!v.empty()) break;
+        }
+        EXPECT_LT(pose_distance(r.character, r.poses.front(),
+                                action_standing_pose(r.character, r.start_placement)),
+                  p.start_standing ? 1e-9 : 1e9);
+        EXPECT_NEAR(r.start_placement.p_W.x(), p.start_xy.x(), 1e-12);
+        EXPECT_NEAR(r.start_placement.heading_rad, p.heading_rad, 1e-12);
+        if (p.end_standing) {
+          const Pose stand = action_standing_pose(r.character, r.end_placement);
+          EXPECT_LT(pose_distance(r.character, r.poses.back(), stand), 1e-9);
+          // holds still over the last 0.25 s
+          const size_t T = r.poses.size();
+          EXPECT_LT(pose_distance(r.character, r.poses[T - 8], stand), 1e-9);
+        }
+        worst.lowest_z_m = std::min(worst.lowest_z_m, k.lowest_z_m);
+        worst.slide_mm = std::max(worst.slide_mm, k.slide_mm);
+        worst.skating = std::max(worst.skating, k.skating);
+        worst.jerk = std::max(worst.jerk, k.jerk);
+        clamped += r.ik_clamped;
+        dist = std::max(dist, r.distance_m);
+      }
+      std::printf("%-14s %5s %9.4f %9.3f %8.4f %9.1f %6d %8.2f\n", c.name,
+                  mode == 1 ? "start" : mode == 2 ? "end" : "both", worst.lowest_z_m,
+                  worst.slide_mm, worst.skating, worst.jerk, clamped, dist);
+    }
+  }
+}
+
+// A standing action and a walk that starts and ends standing chain without a seam: the join
+// frames have no velocity or acceleration jump (jerk across the joins stays in the walk's range).
+TEST(CorpusLocomotionTest, ChainsWithStandingActions) {
+  nn::Rng rng(5);
+  const Character ch = character_make(1.0);
+  ActionParams wave;
+  wave.action = "wave";
+  wave.repetitions = 2;
+  const Placement start{Vector2d(1.0, -0.5), 0.4};
+  std::vector<Pose> poses = action_generate(ch, wave, start, rng);
+  LocomotionParams p;
+  p.start_xy = start.p_W;
+  p.heading_rad = start.heading_rad;
+  p.start_standing = p.end_standing = true;
+  p.duration_s = 4.0;
+  const LocomotionResult walk = locomotion_generate(p, rng);
+  EXPECT_LT(pose_distance(ch, poses.back(), walk.poses.front()), 1e-9);
+  poses.insert(poses.end(), walk.poses.begin() + 1, walk.poses.end());
+  const std::vector<Pose> squat = action_generate(ch, [] {
+    ActionParams q;
+    q.action = "squat";
+    return q;
+  }(), walk.end_placement, rng);
+  EXPECT_LT(pose_distance(ch, poses.back(), squat.front()), 1e-9);
+  poses.insert(poses.end(), squat.begin() + 1, squat.end());
+  const Motion m = motion_from_poses(ch, poses, 30.0);
+  const Metrics k = measure(m, &ch.skeleton);
+  EXPECT_LE(k.jerk, jerk_bound(Gait::kWalk));
+  EXPECT_LE(k.skating, 0.05);
+  EXPECT_LE(k.slide_mm, 2.0);
+  // the walk went somewhere: about speed * (duration - ramps and settling)
+  EXPECT_GT((walk.end_placement.p_W - start.p_W).norm(), 2.0);
+}
+
+// distance_m: the path covers exactly the distance and stops there.
+TEST(CorpusLocomotionTest, DistanceModeStopsAtTheDistance) {
+  for (const Case& c : kCases) {
+    if (c.kind == LocomotionKind::kTurnInPlace || c.kind == LocomotionKind::kIdle) continue;
+    for (double distance : {0.6, 2.5, 7.0}) {
+      nn::Rng rng(3);
+      LocomotionParams p = locomotion_sample_params(c.kind, c.gait, rng);
+      p.start_standing = p.end_standing = true;
+      p.distance_m = distance;
+      const LocomotionResult r = locomotion_generate(p, rng);
+      SCOPED_TRACE(std::string(c.name) + " " + std::to_string(distance));
+      EXPECT_NEAR(r.distance_m, distance, 1e-6);
+      EXPECT_LE(r.speed_mps, p.speed_mps + 1e-9);
+      if (c.kind != LocomotionKind::kCurved) {
+        EXPECT_NEAR((r.end_placement.p_W - p.start_xy).norm(), distance, 1e-6);
+      }
+      const Metrics k = measure(r.motion, &r.character.skeleton);
+      EXPECT_LE(k.skating, 0.05);
+      EXPECT_LE(k.slide_mm, 2.0);
+      EXPECT_LE(k.jerk, jerk_bound(c.gait));
+      EXPECT_EQ(r.ik_clamped, 0);
+      EXPECT_LT(pose_distance(r.character, r.poses.back(),
+                              action_standing_pose(r.character, r.end_placement)),
+                1e-9);
+    }
+  }
 }
 
 // Reference figures of real motion (printed next to ours; the CMU clip must meet the jerk bound

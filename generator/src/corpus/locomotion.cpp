@@ -6,6 +6,7 @@
 #include <map>
 #include <string>
 
+#include "pose_control.h"
 #include "umf/motion/error.h"
 
 namespace umf::corpus {
@@ -23,6 +24,18 @@ constexpr double kToeOffReach = 0.93;  // hip-ankle distance at toe-off, fractio
 constexpr double kLandReach = 0.975;  // flat landing within this fraction (slack for late swing)
 constexpr double kMaxPitch = 75 * kDeg;  // foot bone below horizontal, at most
 constexpr double kRollSplit = 0.4;     // stance fraction where landing roll ends and heel-off begins
+constexpr double kStartDuty = 0.6;     // jog / run duty factor at rest (walking-like double support)
+constexpr double kFirstLiftOff_s = 0.3;  // start standing: the lead foot leaves its spot
+constexpr double kStopDelay_s = 0.1;   // end standing: the pelvis stops after the last landing
+constexpr double kSettle_s = 0.45;     // ... the weight settles after the last landing
+constexpr double kHold_s = 0.25;       // ... and the standing pose is held to the end
+
+// integral of s5 over [0, u], u clamped to [0, 1] (0.5 at u = 1)
+double s5_integral(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  const double u2 = u * u;
+  return u2 * u2 * (2.5 + u * (-3.0 + u));
+}
 
 // quintic smoothstep on [0, 1] (clamped): zero first and second derivatives at both ends
 double s5(double u) {
@@ -149,6 +162,10 @@ class Synthesizer {
                 : hf * locomotion_default_step_length(params.kind, params.gait, speed_);
     stride_s_ = translating ? 2.0 * step_ / speed_ : 1.1;
     turn_sign_ = params.turn_left ? 1.0 : -1.0;
+    walk_like_ = !(params.kind == LocomotionKind::kStraight || params.kind == LocomotionKind::kCurved) ||
+                 params.gait == Gait::kWalk;
+    standing_z_ = ctl::standing_pelvis_z(character_);
+    plan_transitions(translating);
     half_width_ = hf * spec_.half_width_m + style.stance_width_m;
     if (params.kind == LocomotionKind::kSideways)  // feet never closer than 0.15 m
       half_width_ = std::max(half_width_, 0.5 * (0.15 * hf + step_));
@@ -160,8 +177,18 @@ class Synthesizer {
     fit_pelvis_height();
   }
 
+  double duration() const { return duration_; }
+  double distance() const {
+    if (params_.kind == LocomotionKind::kTurnInPlace || params_.kind == LocomotionKind::kIdle)
+      return 0.0;
+    return speed_ * travel(duration_);
+  }
+  double speed() const { return speed_; }
+  Placement start_placement() const { return {params_.start_xy, params_.heading_rad}; }
+  Placement end_placement() const { return {path_xy(duration_), path_heading(duration_)}; }
+
   LocomotionResult run() {
-    const int64_t frames = static_cast<int64_t>(std::llround(params_.duration_s * params_.fps)) + 1;
+    const int64_t frames = frames_;
     LocomotionResult result;
     result.character = character_;
     result.poses.reserve(frames);
@@ -207,11 +234,12 @@ class Synthesizer {
   Vector2d path_xy(double t) const {
     const double h0 = params_.heading_rad;
     const Vector2d start = params_.start_xy;
+    const double s = speed_ * travel(t);
     switch (params_.kind) {
-      case LocomotionKind::kStraight: return start + speed_ * t * heading_dir(h0);
-      case LocomotionKind::kBackward: return start - speed_ * t * heading_dir(h0);
+      case LocomotionKind::kStraight: return start + s * heading_dir(h0);
+      case LocomotionKind::kBackward: return start - s * heading_dir(h0);
       case LocomotionKind::kSideways:
-        return start + (params_.move_left ? 1.0 : -1.0) * speed_ * t * left_dir(h0);
+        return start + (params_.move_left ? 1.0 : -1.0) * s * left_dir(h0);
       case LocomotionKind::kCurved: {
         const double r = params_.turn_radius_m;
         const Vector2d centre = start + turn_sign_ * r * left_dir(h0);
@@ -224,16 +252,153 @@ class Synthesizer {
   double path_heading(double t) const {
     switch (params_.kind) {
       case LocomotionKind::kCurved:
-        return params_.heading_rad + turn_sign_ * speed_ / params_.turn_radius_m * t;
+        return params_.heading_rad + turn_sign_ * speed_ / params_.turn_radius_m * travel(t);
       case LocomotionKind::kTurnInPlace:
-        return params_.heading_rad + turn_sign_ * params_.turn_rate_rps * t;
+        return params_.heading_rad + turn_sign_ * params_.turn_rate_rps * travel(t);
       default: return params_.heading_rad;
     }
   }
 
+  // --- starting and stopping
+  // activity a(t) in [0, 1]: the fraction of the path speed (turn rate); ramps up from rest over
+  // [0, acc_s_] (start standing) and down to rest over [stop_t_ - dec_s_, stop_t_] (end standing)
+  double activity(double t) const {
+    double a = 1.0;
+    if (params_.start_standing) a *= s5(t / acc_s_);
+    if (params_.end_standing) a *= 1.0 - s5((t - (stop_t_ - dec_s_)) / dec_s_);
+    return a;
+  }
+  // integral of the activity from 0 to t, seconds (the ramps never overlap)
+  double travel(double t) const {
+    double u = params_.start_standing ? acc_s_ * s5_integral(t / acc_s_) + std::max(0.0, t - acc_s_)
+                                      : t;
+    if (params_.end_standing) {
+      const double t0 = stop_t_ - dec_s_;
+      u -= dec_s_ * s5_integral((t - t0) / dec_s_) + std::max(0.0, t - stop_t_);
+    }
+    return u;
+  }
+  // gait weight: 0 in the standing posture, 1 in the full gait (bob, sway, swing, lean)
+  double gait_weight(double t) const {
+    double g = 1.0;
+    if (params_.start_standing) g *= s5(t / acc_s_);
+    if (params_.end_standing) g *= 1.0 - s5((t - blend_out_t_) / (still_t_ - blend_out_t_));
+    return g;
+  }
+  bool transitions() const { return params_.start_standing || params_.end_standing; }
+
+  // the ramps, the phase of the first lift-off, the last footsteps and the stop time
+  void plan_transitions(bool translating) {
+    const double fps = params_.fps;
+    acc_nominal_ = translating ? (walk_like_ ? 1.2 : params_.gait == Gait::kJog ? 1.4 : 1.7) : 0.8;
+    acc_s_ = dec_s_ = acc_nominal_;
+    if (params_.start_standing && stepping()) {
+      // the lead foot (from the style's phase) ends its standing stance at kFirstLiftOff_s
+      lead_ = style_.phase0 < 0.5 ? 0 : 1;
+      phase0_ = duty_at_rest() - kFirstLiftOff_s / stride_s_ - 0.5 * lead_;
+      for (int s = 0; s < 2; ++s)
+        first_k_[s] = static_cast<int64_t>(std::floor(phase(s, kFirstLiftOff_s)));
+    } else {
+      phase0_ = style_.phase0;
+    }
+    const auto frames_for = [&](double duration_s) {
+      return static_cast<int64_t>(std::llround(duration_s * fps)) + 1;
+    };
+    frames_ = frames_for(params_.duration_s);
+    const bool by_distance = params_.distance_m > 0.0 && translating;
+    if (by_distance) {
+      // the shortest clip whose path covers the distance at the nominal speed
+      const double ramps = (params_.start_standing ? 0.5 * acc_s_ : 0.0) +
+                           (params_.end_standing ? 0.5 * dec_s_ : 0.0);
+      double guess = params_.distance_m / speed_ + ramps +
+                     (params_.end_standing ? kSettle_s + kHold_s : 0.0);
+      frames_ = std::max<int64_t>(frames_for(std::max(guess, 0.5)), 2);
+      for (int i = 0; i < 400; ++i) {
+        plan_stop(frames_);
+        const double end_t = params_.end_standing ? stop_t_ : duration_;
+        if (stop_ok_ && speed_ * travel(end_t) >= params_.distance_m) break;
+        frames_ += std::max<int64_t>(1, std::llround(0.05 * fps));
+      }
+      const double end_t = params_.end_standing ? stop_t_ : duration_;
+      speed_ = params_.distance_m / travel(end_t);
+    } else {
+      plan_stop(frames_);
+    }
+    if (!stop_ok_)
+      fail("locomotion", "duration_s too short to start and stop standing (each foot needs a step)");
+  }
+
+  // the last footsteps, the stop time and the ramp times for a clip of `frames` frames
+  void plan_stop(int64_t frames) {
+    duration_ = static_cast<double>(frames - 1) / params_.fps;
+    stop_ok_ = true;
+    if (!params_.end_standing) {
+      stop_t_ = duration_;
+      fit_ramps(duration_);
+      return;
+    }
+    still_t_ = duration_ - kHold_s;
+    const double land_limit = still_t_ - kSettle_s;
+    if (stepping()) {
+      double last = -1e9, first = 1e9;
+      for (int s = 0; s < 2; ++s) {
+        // the latest landing no later than land_limit
+        last_k_[s] = static_cast<int64_t>(std::floor(phase(s, land_limit)));
+        const double t_land = phase_time(s, static_cast<double>(last_k_[s]));
+        last = std::max(last, t_land);
+        first = std::min(first, t_land);
+        if (params_.start_standing && last_k_[s] <= first_k_[s]) stop_ok_ = false;
+      }
+      stop_t_ = last + kStopDelay_s;
+      blend_out_t_ = std::max(0.0, std::min(first - 0.3, still_t_ - 0.6));
+    } else {
+      stop_t_ = still_t_ - kSettle_s;
+      blend_out_t_ = std::max(0.0, still_t_ - 1.0);
+    }
+    if (stop_t_ <= 0.2) stop_ok_ = false;
+    fit_ramps(stop_t_);
+  }
+
+  // shortens the ramps (in proportion) when both do not fit before time `end`
+  void fit_ramps(double end) {
+    acc_s_ = dec_s_ = acc_nominal_;
+    const double need = (params_.start_standing ? acc_s_ : 0.0) + (params_.end_standing ? dec_s_ : 0.0);
+    if (need > end && end > 0.0) {
+      const double f = end / need;
+      acc_s_ *= f;
+      dec_s_ *= f;
+    }
+  }
+
+  // duty factor of jog and run at rest; walking gaits keep theirs
+  double duty_at_rest() const { return walk_like_ ? spec_.duty : kStartDuty; }
+  // duty factor of stance k of foot s: jog and run blend from walking-like double support at
+  // rest to their own duty factor with the speed at the landing
+  double duty(int s, int64_t k) const {
+    if (walk_like_ || !transitions()) return spec_.duty;
+    const double w = activity(phase_time(s, static_cast<double>(k)));
+    if (w >= 1.0) return spec_.duty;
+    return kStartDuty + (spec_.duty - kStartDuty) * w;
+  }
+  // footsteps on the standing spots: before the first lift-off and from the last landing on
+  bool start_spot(int s, int64_t k) const { return params_.start_standing && k <= first_k_[s]; }
+  bool end_spot(int s, int64_t k) const { return params_.end_standing && k >= last_k_[s]; }
+
+  // heel-off weight (0..1) of stance k of foot s at stance fraction u: it rises over the last
+  // (1 - kRollSplit) of the stance; on the start spot over that much time before the lift-off,
+  // from rest at the earliest (the stance there has no beginning)
+  double heel_off_weight(int s, int64_t k, double u) const {
+    if (!start_spot(s, k)) return s5((u - kRollSplit) / (1.0 - kRollSplit));
+    const double d = duty(s, k);
+    const double t = phase_time(s, static_cast<double>(k) + u * d);
+    const double lift = phase_time(s, static_cast<double>(k) + d);
+    const double begin = std::max(0.0, lift - (1.0 - kRollSplit) * d * stride_s_);
+    return s5((t - begin) / (lift - begin));
+  }
+
   // gait phase of foot s (0 left, 1 right); stance k is [k, k + duty)
-  double phase(int s, double t) const { return t / stride_s_ + style_.phase0 + 0.5 * s; }
-  double phase_time(int s, double phi) const { return (phi - style_.phase0 - 0.5 * s) * stride_s_; }
+  double phase(int s, double t) const { return t / stride_s_ + phase0_ + 0.5 * s; }
+  double phase_time(int s, double phi) const { return (phi - phase0_ - 0.5 * s) * stride_s_; }
 
   bool stepping() const { return params_.kind != LocomotionKind::kIdle; }
 
@@ -251,6 +416,8 @@ class Synthesizer {
     double heading = 0.0;     // path heading (the body's facing)
     double yaw_osc = 0.0;     // pelvis yaw oscillation about the facing
     double lateral = 0.0;     // lateral bend into a curve
+    double tilt = 0.0;        // anterior pelvic tilt
+    double g = 1.0;           // gait weight (0: the standing posture)
   };
 
   PelvisState pelvis_state(double t) const {
@@ -272,6 +439,17 @@ class Synthesizer {
     }
     if (params_.kind == LocomotionKind::kCurved)
       state.lateral = turn_sign_ * 0.5 * std::atan(speed_ * speed_ / (kGravity * params_.turn_radius_m));
+    state.tilt = pelvis_tilt();
+    if (transitions()) {
+      // blend from and to the standing posture
+      const double g = gait_weight(t);
+      state.g = g;
+      z = standing_z_ + g * (z - standing_z_);
+      sway *= g;
+      state.yaw_osc *= g;
+      state.lateral *= activity(t) * activity(t);
+      state.tilt = ctl::kPelvisTilt + g * (state.tilt - ctl::kPelvisTilt);
+    }
     const Vector2d xy = path_xy(t) + sway * left;
     state.p_W = Vector3d(xy.x(), xy.y(), z);
     return state;
@@ -287,7 +465,7 @@ class Synthesizer {
 
   void set_pelvis(Pose& pose, const PelvisState& state) const {
     JointAngles tilt;
-    tilt.flexion_rad = pelvis_tilt();
+    tilt.flexion_rad = state.tilt;
     tilt.twist_rad = state.yaw_osc;
     pose_set_root(pose, state.p_W, state.heading, tilt);
   }
@@ -309,10 +487,18 @@ class Synthesizer {
 
   // the planned footstep position (no pitch plan) of stance k of foot s
   Footstep plant(int s, int64_t k) const {
-    const double t_mid = phase_time(s, static_cast<double>(k) + 0.5 * spec_.duty);
-    const double yaw_path = path_heading(t_mid);
     const double side = s == 0 ? 1.0 : -1.0;
     Footstep step;
+    if (start_spot(s, k) || end_spot(s, k) || (!stepping() && transitions())) {
+      // the standing spot at the start or end placement
+      const Placement pl = end_spot(s, k) ? end_placement() : start_placement();
+      step.yaw = pl.heading_rad;
+      step.p_toe_W = Vector3d(pl.p_W.x(), pl.p_W.y(), 0.0) +
+                     ctl::heading_rotation(pl.heading_rad) * ctl::toe_H_of(character_, s);
+      return step;
+    }
+    const double t_mid = phase_time(s, static_cast<double>(k) + 0.5 * duty(s, k));
+    const double yaw_path = path_heading(t_mid);
     step.yaw = yaw_path + side * style_.toe_out_rad;
     Vector2d xy;
     if (params_.kind == LocomotionKind::kIdle) {
@@ -352,7 +538,8 @@ class Synthesizer {
   }
 
   // the toe and foot yaw during the swing from footstep prev to next, u in [0, 1]
-  Footstep swing_toe(const Footstep& prev, const Footstep& next, double u) const {
+  Footstep swing_toe(const Footstep& prev, const Footstep& next, double u,
+                     double clearance) const {
     constexpr double kLiftDelay = 0.05;  // the toe rises before it moves forward
     constexpr double kArrive = 0.95;     // ... and is over its footstep before it comes down
     const double w = s5((u - kLiftDelay) / (kArrive - kLiftDelay));
@@ -360,7 +547,7 @@ class Synthesizer {
     Footstep toe;
     toe.p_toe_W = prev.p_toe_W + w * (next.p_toe_W - prev.p_toe_W);
     toe.p_toe_W.z() = character_.toe_height_m +
-                      spec_.clearance_m * style_.clearance * params_.height_factor * rise;
+                      clearance * style_.clearance * params_.height_factor * rise;
     toe.yaw = prev.yaw + s5(u) * wrap_angle(next.yaw - prev.yaw);
     return toe;
   }
@@ -374,9 +561,10 @@ class Synthesizer {
       const double max_extra = kMaxPitch - character_.foot_flat_pitch_rad[s];
       double land = 0.0, off = spec_.heel_off_rad;
       constexpr int kSamples = 40;
+      const double d = duty(s, k);
       for (int i = 0; i <= kSamples; ++i) {
         const double u = static_cast<double>(i) / kSamples;
-        const double t = phase_time(s, static_cast<double>(k) + u * spec_.duty);
+        const double t = phase_time(s, static_cast<double>(k) + u * d);
         // at toe-off the knee is already bent (slack for the early swing)
         const double need =
             required_pitch(s, step, hip_position(s, t), i == kSamples ? kToeOffReach : kPlanReach);
@@ -385,12 +573,12 @@ class Synthesizer {
           const double w = 1.0 - s5(u / kRollSplit);
           land = std::max(land, w > 1e-3 ? need / w : max_extra);
         } else {
-          const double w = s5((u - kRollSplit) / (1.0 - kRollSplit));
+          const double w = heel_off_weight(s, k, u);
           off = std::max(off, w > 1e-3 ? need / w : max_extra);
         }
       }
-      step.pitch_land = std::min(land, max_extra);
-      step.pitch_off = std::min(off, max_extra);
+      step.pitch_land = start_spot(s, k) ? 0.0 : std::min(land, max_extra);
+      step.pitch_off = end_spot(s, k) ? 0.0 : std::min(off, max_extra);
     }
     return steps_[s].emplace(k, step).first->second;
   }
@@ -417,11 +605,15 @@ class Synthesizer {
     const auto allowed = [&](double horizontal, double r) {
       return ankle_z + std::sqrt(std::max(r * r - horizontal * horizontal, 0.0));
     };
-    const int64_t k_end = static_cast<int64_t>(std::ceil(params_.duration_s / stride_s_)) + 2;
+    const int64_t k_end = static_cast<int64_t>(std::ceil(duration_ / stride_s_)) + 2;
     double z_ref = 1e9;
+    if (!stepping() && transitions()) {  // standing with sway and breathing
+      pelvis_z_ref_ = standing_z_;
+      return;
+    }
     if (!stepping()) {
       for (int s = 0; s < 2; ++s)
-        for (double t = 0.0; t <= params_.duration_s + 0.05; t += 0.05) {
+        for (double t = 0.0; t <= duration_ + 0.05; t += 0.05) {
           double h = 0.0, rel = 0.0;
           hip_to_flat_ankle(s, plant(s, 0), t, h, rel);
           z_ref = std::min(z_ref, allowed(h, mid_reach) - rel - pelvis_state(t).p_W.z());
@@ -429,9 +621,11 @@ class Synthesizer {
       pelvis_z_ref_ = z_ref;
       return;
     }
+    // (the standing spots of starting and stopping are left to the blend with the standing pose)
     for (int s = 0; s < 2; ++s)
       for (int64_t k = -2; k <= k_end; ++k) {
-        const double t = phase_time(s, static_cast<double>(k) + 0.5 * spec_.duty);
+        if (start_spot(s, k) || end_spot(s, k)) continue;
+        const double t = phase_time(s, static_cast<double>(k) + 0.5 * duty(s, k));
         double h = 0.0, rel = 0.0;
         hip_to_flat_ankle(s, plant(s, k), t, h, rel);
         z_ref = std::min(z_ref, allowed(h, mid_reach) - rel);
@@ -441,9 +635,10 @@ class Synthesizer {
     double bob_cap = 1e9;
     for (int s = 0; s < 2; ++s)
       for (int64_t k = -2; k <= k_end; ++k) {
+        if (start_spot(s, k) || end_spot(s, k)) continue;
         const Footstep step = plant(s, k);
         for (double u : {0.0, 1.0}) {
-          const double t = phase_time(s, static_cast<double>(k) + u * spec_.duty);
+          const double t = phase_time(s, static_cast<double>(k) + u * duty(s, k));
           const Vector3d d = ankle_from_toe(s, step.p_toe_W, step.yaw,
                                             character_.foot_flat_pitch_rad[s]) -
                              hip_position(s, t);
@@ -475,30 +670,38 @@ class Synthesizer {
       return true;
     }
     const double phi = phase(s, t);
-    const int64_t k = static_cast<int64_t>(std::floor(phi));
-    const double frac = phi - static_cast<double>(k);
+    int64_t k = static_cast<int64_t>(std::floor(phi));
+    double frac = phi - static_cast<double>(k);
+    // before the first lift-off and after the last landing: stance on the standing spot
+    if (params_.start_standing && k < first_k_[s]) k = first_k_[s], frac = 0.0;
+    if (params_.end_standing && k > last_k_[s]) k = last_k_[s], frac = 0.0;
     const Footstep& step = footstep(s, k);
+    const double d = duty(s, k);
     double pitch = flat;
-    if (frac < spec_.duty) {
+    const bool stance = frac < d || end_spot(s, k);
+    if (stance) {
       // stance: the toe is planted exactly
-      const double u = frac / spec_.duty;
+      const double u = std::min(frac / d, 1.0);
       p_toe = step.p_toe_W;
       yaw = step.yaw;
       pitch += step.pitch_land * (1.0 - s5(u / kRollSplit)) +
-               step.pitch_off * s5((u - kRollSplit) / (1.0 - kRollSplit));
+               step.pitch_off * heel_off_weight(s, k, u);
     } else {
       // swing: a smooth arc to the next footstep
       const Footstep next = footstep(s, k + 1);  // copy: the map may grow
       const Footstep& prev = footstep(s, k);
-      const double u = (frac - spec_.duty) / (1.0 - spec_.duty);
-      const Footstep toe = swing_toe(prev, next, u);
+      const double u = (frac - d) / (1.0 - d);
+      double clearance = spec_.clearance_m;
+      if (!walk_like_ && transitions())  // a walking clearance at rest
+        clearance = 0.07 + (clearance - 0.07) * activity(t);
+      const Footstep toe = swing_toe(prev, next, u, clearance);
       p_toe = toe.p_toe_W;
       yaw = toe.yaw;
       pitch += prev.pitch_off * (1.0 - s5(u / 0.8)) + next.pitch_land * s5((u - 0.4) / 0.6) -
                spec_.dorsi_rad * bump3(u);
     }
     p_ankle = ankle_from_toe(s, p_toe, yaw, pitch);
-    return frac < spec_.duty;
+    return stance;
   }
 
   // --- pelvis, spine, neck and arms at time t (legs are left for IK)
@@ -506,6 +709,13 @@ class Synthesizer {
     Pose pose = pose_rest();
     const PelvisState state = pelvis_state(t);
     set_pelvis(pose, state);
+
+    // from the gait's angles towards those of the standing pose (build_pose with no controls)
+    const bool blend = transitions();
+    const double g = state.g;
+    const auto set = [&](int j, const JointAngles& gait, const JointAngles& stand) {
+      pose_set_angles(pose, j, blend ? ctl::lerp(stand, gait, g) : gait);
+    };
 
     // torso: lean with speed, counter-rotation, lean into curves, breathing
     const double lean = spec_.lean_per_mps * forward_speed() + style_.lean_rad + 2 * kDeg;
@@ -515,13 +725,13 @@ class Synthesizer {
       a.flexion_rad = (lean - pelvis_tilt()) / 3.0 + (j == kSpine3 ? -breath : 0.0);
       a.abduction_rad = state.lateral / 3.0;
       a.twist_rad = -0.5 * state.yaw_osc;
-      pose_set_angles(pose, j, a);
+      set(j, a, JointAngles{(2 * kDeg - ctl::kPelvisTilt) / 3.0, 0.0, 0.0});
     }
     JointAngles neck;
     neck.flexion_rad = -0.8 * lean + 3 * kDeg;
     neck.abduction_rad = -0.6 * state.lateral;
     neck.twist_rad = 0.5 * state.yaw_osc;
-    pose_set_angles(pose, kNeck, neck);
+    set(kNeck, neck, ctl::deg(1.5));
 
     // arms: each shoulder swings with the opposite leg
     const double direction = forward_speed() < 0 ? -1.0 : 1.0;
@@ -531,13 +741,13 @@ class Synthesizer {
       JointAngles shoulder;
       shoulder.flexion_rad = direction * swing * opposite + 2 * kDeg;
       shoulder.abduction_rad = 7 * kDeg + 0.05 * spec_.elbow_rad;
-      pose_set_angles(pose, s == 0 ? kLeftShoulder : kRightShoulder, shoulder);
+      set(s == 0 ? kLeftShoulder : kRightShoulder, shoulder, ctl::deg(2.0, 7.5));
       JointAngles elbow;
       elbow.flexion_rad = spec_.elbow_rad + style_.elbow_rad + 0.4 * swing * (1.0 + opposite) * 0.5;
-      pose_set_angles(pose, s == 0 ? kLeftElbow : kRightElbow, elbow);
+      set(s == 0 ? kLeftElbow : kRightElbow, elbow, ctl::deg(10.0));
       JointAngles collar;
       collar.flexion_rad = 0.15 * direction * swing * opposite;
-      pose_set_angles(pose, s == 0 ? kLeftCollar : kRightCollar, collar);
+      set(s == 0 ? kLeftCollar : kRightCollar, collar, JointAngles{});
     }
     return pose;
   }
@@ -555,12 +765,31 @@ class Synthesizer {
   double plant_back_m_ = 0.0; // ankle behind the hip at mid-stance, metres
   double pelvis_z_ref_ = 0.9;  // pelvis height at mid-stance, metres
   double bob_depth_ = 0.0;     // pelvis bob peak to peak, metres
+  bool walk_like_ = true;      // a walking gait (duty and clearance do not change with speed)
+  double standing_z_ = 0.9;    // pelvis height of the standing pose, metres
+  double phase0_ = 0.0;        // gait phase of the left foot at t = 0
+  int64_t frames_ = 0;         // frames of the clip
+  double duration_ = 0.0;      // (frames_ - 1) / fps, seconds
+  // starting and stopping (see activity, gait_weight)
+  int lead_ = 0;               // the foot that lifts off first
+  double acc_nominal_ = 1.0;   // speed ramp duration before fitting, seconds
+  double acc_s_ = 1.0;         // speed ramp up, seconds
+  double dec_s_ = 1.0;         // speed ramp down, seconds
+  double stop_t_ = 0.0;        // the path comes to rest, seconds
+  double blend_out_t_ = 0.0;   // the gait starts blending out, seconds
+  double still_t_ = 0.0;       // the standing pose is held from here, seconds
+  bool stop_ok_ = true;        // the clip is long enough for its transitions
+  int64_t first_k_[2] = {0, 0};  // stance index on the start spot, per foot
+  int64_t last_k_[2] = {0, 0};   // stance index of the landing on the end spot, per foot
   std::map<int64_t, Footstep> steps_[2];
 };
 
 void validate(const LocomotionParams& p) {
   const auto bad = [](const std::string& what) { fail("locomotion", what); };
-  if (!(p.duration_s >= 0.5 && p.duration_s <= 60.0)) bad("duration_s must be in [0.5, 60]");
+  if (p.distance_m == 0.0 && !(p.duration_s >= 0.5 && p.duration_s <= 60.0))
+    bad("duration_s must be in [0.5, 60]");
+  if (p.distance_m != 0.0 && !(p.distance_m >= 0.2 && p.distance_m <= 50.0))
+    bad("distance_m must be 0 or in [0.2, 50]");
   if (!(p.fps > 0.0 && p.fps <= 240.0)) bad("fps must be in (0, 240]");
   if (!(p.speed_mps >= 0.0 && p.speed_mps <= 8.0)) bad("speed_mps must be in [0, 8]");
   if (!(p.step_length_m >= 0.0 && p.step_length_m <= 2.0)) bad("step_length_m must be in [0, 2]");
@@ -630,7 +859,14 @@ LocomotionParams locomotion_sample_params(LocomotionKind kind, Gait gait, nn::Rn
 
 LocomotionResult locomotion_synthesize(const LocomotionParams& params, const GaitStyle& style) {
   validate(params);
-  return Synthesizer(params, style).run();
+  Synthesizer synth(params, style);
+  LocomotionResult result = synth.run();
+  result.duration_s = synth.duration();
+  result.speed_mps = synth.speed();
+  result.start_placement = synth.start_placement();
+  result.end_placement = synth.end_placement();
+  result.distance_m = synth.distance();
+  return result;
 }
 
 LocomotionResult locomotion_generate(const LocomotionParams& params, nn::Rng& rng) {

@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "umf/generator/corpus/locomotion.h"
 #include "umf/generator/corpus/rig.h"
 #include "umf/generator/nn/rng.h"
 #include "umf/motion/kinematics.h"
@@ -51,11 +52,8 @@ struct ActionParams {
   double hold_s = 0.0;     // 0..3, pause at the peak, seconds
 };
 
-// Where an action takes place: the pelvis ground point and the facing.
-struct Placement {
-  Eigen::Vector2d p_W = Eigen::Vector2d::Zero();  // pelvis ground position in W, metres
-  double heading_rad = 0.0;                       // facing, yaw about +Z from +X
-};
+// Where an action takes place: Placement (the pelvis ground point and the facing) is declared in
+// locomotion.h, which locomotion shares to report where a walk starts and ends.
 
 // One action of the registry.
 struct ActionInfo {

@@ -18,6 +18,18 @@
 // the skeleton's (fk_frame) and the feet never go below their foot-flat heights.
 // Backward, sideways, turn-in-place and idle use walking parameters (gait is ignored for them).
 //
+// Starting and stopping (start_standing, end_standing): the clip may begin in the neutral
+// standing pose of actions.h (action_standing_pose at the start placement) and/or end in it (at
+// end_placement). Starting: the path speed (turn rate for turn in place) rises from rest with a
+// quintic ramp, the gait (bob, sway, pelvis yaw, arm swing, lean, elbows) blends in from the
+// standing posture, the lead foot lifts off its standing spot after about 0.3 s and the first
+// steps are short. Stopping: the speed ramps down to zero so that the pelvis comes to rest over
+// the final placement; the last step of each foot lands on its standing spot there (the feet
+// come together, facing the final heading), the gait blends out and the last 0.25 s hold the
+// standing pose exactly. Jog and run start and stop with walking-like double support (the duty
+// factor and swing clearance follow the speed). Every profile is C2, so the joins with a
+// standing action have no velocity or acceleration jump.
+//
 // Heights (height factor 1, they scale with it): ankle 0.09 m and toe joint 0.035 m above the
 // floor when the foot is flat (kAnkleHeight_m, kToeHeight_m in rig.h).
 #pragma once
@@ -59,6 +71,12 @@ struct LocomotionParams {
   double height_factor = 1.0;  // character size, kMinHeightFactor..kMaxHeightFactor
   double heading_rad = 0.0;    // initial facing (yaw about +Z from +X)
   Eigen::Vector2d start_xy = Eigen::Vector2d::Zero();  // initial pelvis ground position, metres
+  bool start_standing = false;  // first frame = action_standing_pose at (start_xy, heading_rad)
+  bool end_standing = false;    // last frames = action_standing_pose at end_placement
+  // > 0 (straight, curved, backward, sideways): the pelvis path length, metres (0.2..50); the
+  // duration is then derived (duration_s is ignored): the shortest clip that covers the distance
+  // at speed_mps with the ramps, the speed lowered slightly so the path length is exact
+  double distance_m = 0.0;
 };
 
 // Per-clip style drawn from the Rng (all multipliers are 1 and offsets 0 for the nominal style).
@@ -74,11 +92,24 @@ struct GaitStyle {
   double elbow_rad = 0.0;        // extra elbow flexion
 };
 
+// Where an action takes place: the pelvis ground point and the facing (also in actions.h).
+struct Placement {
+  Eigen::Vector2d p_W = Eigen::Vector2d::Zero();  // pelvis ground position in W, metres
+  double heading_rad = 0.0;                       // facing, yaw about +Z from +X
+};
+
 struct LocomotionResult {
   Character character;
   std::vector<Pose> poses;  // (T) one pose per frame
   Motion motion;            // motion_from_poses(character, poses, fps)
   int ik_clamped = 0;       // stance-leg IK solves that missed their targets (0 when valid)
+  double duration_s = 0.0;  // (T - 1) / fps
+  double speed_mps = 0.0;   // path speed used (differs from params with distance_m)
+  double distance_m = 0.0;  // pelvis path length over the clip (without sway), metres
+  // the path point and heading at the first and the last frame; with start_standing /
+  // end_standing the first / last pose is exactly action_standing_pose(character, placement)
+  Placement start_placement;
+  Placement end_placement;
 };
 
 // Default speed (m/s) and step length (m) of a gait for a locomotion kind at height factor 1.
