@@ -393,7 +393,8 @@ GeneratedClip standing_group(nn::Rng& rng, int n, const std::string& action, dou
 struct Dancer {
   Character ch;
   Ctx ctx;
-  double theta = 0.0;  // angle of the placement around the centre at ring rotation 0
+  double theta = 0.0;       // angle of the placement around the centre at ring rotation 0
+  double drop_right = 0.0;  // extra drop of the hands held with the right-hand neighbour, metres
 };
 
 struct Ring {
@@ -420,8 +421,8 @@ Vector3d to_H(const Placement& pl, const Vector3d& p_W) {
 }
 
 // The held wrists between dancer a's right hand and dancer b's left hand (b is a's right-hand
-// neighbour), W, with the ring turned by psi, the bodies lowered by dz and the hands moved by
-// (in, up) from their rest spot. [0] = a's right wrist, [1] = b's left wrist.
+// neighbour), W, with the ring turned by psi and the hands moved by (in, up) from their rest
+// spot. [0] = a's right wrist, [1] = b's left wrist.
 std::array<Vector3d, 2> held_wrists(const Ring& ring, const Dancer& a, const Dancer& b, double psi,
                                     double hands_in, double hands_up) {
   const Placement pa = ring_placement(ring, a, psi), pb = ring_placement(ring, b, psi);
@@ -429,26 +430,28 @@ std::array<Vector3d, 2> held_wrists(const Ring& ring, const Dancer& a, const Dan
   Vector3d m = 0.5 * (sa + sb);
   const Vector2d inward = (ring.centre - m.head<2>()).normalized();
   m.head<2>() += (ring.hand_in + hands_in) * inward;
-  m.z() += hands_up - ring.hand_drop;
+  m.z() += hands_up - ring.hand_drop - a.drop_right;
   Vector3d across = sb - sa;
   across.z() = 0.0;
   across.normalize();
   return {m - 0.5 * ring.wrist_gap * across, m + 0.5 * ring.wrist_gap * across};
 }
 
-// the largest shoulder-to-wrist distance over the ring, as a fraction of each arm
+// the longer shoulder-to-wrist distance of a held pair at rest, as a fraction of the arm
+double pair_reach(const Ring& ring, const Dancer& a, const Dancer& b) {
+  const auto w = held_wrists(ring, a, b, 0.0, 0.0, 0.0);
+  const Vector3d sa = to_W(ring_placement(ring, a, 0.0), a.ctx.shoulder_H[1]);
+  const Vector3d sb = to_W(ring_placement(ring, b, 0.0), b.ctx.shoulder_H[0]);
+  return std::max((w[0] - sa).norm() / (a.ch.upper_arm_m[1] + a.ch.forearm_m[1]),
+                  (w[1] - sb).norm() / (b.ch.upper_arm_m[0] + b.ch.forearm_m[0]));
+}
+
+// the largest pair_reach over the ring
 double ring_reach(const Ring& ring, const std::vector<Dancer>& dancers) {
   const int n = static_cast<int>(dancers.size());
   double worst = 0.0;
-  for (int k = 0; k < n; ++k) {
-    const Dancer& a = dancers[k];
-    const Dancer& b = dancers[(k + 1) % n];
-    const auto w = held_wrists(ring, a, b, 0.0, 0.0, 0.0);
-    const Vector3d sa = to_W(ring_placement(ring, a, 0.0), a.ctx.shoulder_H[1]);
-    const Vector3d sb = to_W(ring_placement(ring, b, 0.0), b.ctx.shoulder_H[0]);
-    worst = std::max(worst, (w[0] - sa).norm() / (a.ch.upper_arm_m[1] + a.ch.forearm_m[1]));
-    worst = std::max(worst, (w[1] - sb).norm() / (b.ch.upper_arm_m[0] + b.ch.forearm_m[0]));
-  }
+  for (int k = 0; k < n; ++k)
+    worst = std::max(worst, pair_reach(ring, dancers[k], dancers[(k + 1) % n]));
   return worst;
 }
 
@@ -483,21 +486,46 @@ GeneratedClip ring_dance(nn::Rng& rng, int n, int mode) {
   }
   Ring ring;
   ring.centre = Vector2d(uni(rng, -2.0, 2.0), uni(rng, -2.0, 2.0));
-  ring.hand_drop = uni(rng, 0.3, 0.4);
-  ring.hand_in = uni(rng, 0.05, 0.12);
+  ring.hand_drop = uni(rng, 0.22, 0.32);
+  ring.hand_in = uni(rng, 0.03, 0.08);
   // the radius at which the farthest reach is `reach` of an arm (bisection; reach grows with R)
-  const double reach = uni(rng, 0.8, 0.87);
+  const double reach = uni(rng, 0.9, 0.95);
   double lo = 0.3, hi = 3.0;
   for (int i = 0; i < 50; ++i) {
     ring.radius = 0.5 * (lo + hi);
     (ring_reach(ring, dancers) > reach ? hi : lo) = ring.radius;
   }
   ring.radius = lo;
+  // neighbours' pelvises at least min_chord apart (side steps need room for the feet); a wider
+  // ring holds hands higher, at the same reach
+  const double min_chord = stepping ? 0.95 : 0.8;
+  const double min_radius = radius_for_chord(min_chord, 2.0 * kPi / n);
+  if (ring.radius < min_radius) {
+    ring.radius = min_radius;
+    double drop_lo = 0.05, drop_hi = ring.hand_drop;
+    for (int i = 0; i < 50; ++i) {
+      ring.hand_drop = 0.5 * (drop_lo + drop_hi);
+      (ring_reach(ring, dancers) > reach ? drop_hi : drop_lo) = ring.hand_drop;
+    }
+    ring.hand_drop = drop_lo;
+  }
+  // pairs of long arms hold their hands lower, so that every arm reaches about as far
+  for (int k = 0; k < n; ++k) {
+    Dancer& a = dancers[k];
+    const Dancer& b = dancers[(k + 1) % n];
+    double extra_lo = 0.0, extra_hi = 0.15;
+    for (int i = 0; i < 40; ++i) {
+      a.drop_right = 0.5 * (extra_lo + extra_hi);
+      (pair_reach(ring, a, b) > reach ? extra_hi : extra_lo) = a.drop_right;
+    }
+    a.drop_right = extra_lo;
+  }
 
   // timing: sway cycles, or side-step cycles (lead foot, then the trailing foot closes)
   const double period = (stepping ? 1.1 : 1.3) / tempo;
-  const int cycles = stepping ? uni_int(rng, 3, 7) : uni_int(rng, 3, 6);
   const double blend = 0.6;
+  const int max_cycles = static_cast<int>((kMaxClipSeconds - 2.0 * blend) / period);
+  const int cycles = std::min(max_cycles, stepping ? uni_int(rng, 3, 7) : uni_int(rng, 3, 6));
   const double duration = frame_duration(2.0 * blend + cycles * period);
   const double step_m = stepping ? uni(rng, 0.2, 0.28) : 0.0;
   const double step_rad = direction * step_m / ring.radius;
@@ -536,9 +564,9 @@ GeneratedClip ring_dance(nn::Rng& rng, int n, int mode) {
       Ctl c;
       const double osc = stepping ? 0.0 : env * std::sin(phase);
       c.pelvis_H = Vector3d(0.0, 0.0, -bob);
-      c.pelvis = deg(0.0, 3.0 * osc);
-      c.spine = deg(3.0 * env, -6.0 * osc, 4.0 * osc);
-      c.neck = deg(0.0, 4.0 * osc);
+      c.pelvis = deg(0.0, 2.5 * osc);
+      c.spine = deg(3.0 * env, -4.0 * osc, 3.0 * osc);
+      c.neck = deg(0.0, 3.0 * osc);
       // hands: both neighbours' bodies move the same way, so each pair's wrists stay together
       const auto with_right = held_wrists(ring, d, right, psi, hands_in, hands_up - bob);
       const auto with_left = held_wrists(ring, left, d, psi, hands_in, hands_up - bob);
@@ -578,6 +606,8 @@ GeneratedClip ring_dance(nn::Rng& rng, int n, int mode) {
                         {"duration_s", duration},
                         {"step_m", step_m},
                         {"radius_m", ring.radius},
+                        {"hand_drop_m", ring.hand_drop},
+                        {"reach", reach},
                         {"centre_xy", xy_json(ring.centre)},
                         {"angle_rad", d.theta},
                         {"height_factor", d.ch.height_factor}};
