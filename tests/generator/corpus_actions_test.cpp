@@ -20,7 +20,9 @@
 #include <cstdio>
 #include <set>
 
+#include "test_paths.h"
 #include "umf/generator/corpus/captions.h"
+#include "umf/generator/text/vocab.h"
 #include "umf/motion/error.h"
 #include "umf/motion/metrics.h"
 
@@ -120,10 +122,15 @@ TEST(CorpusActionsTest, EveryActionIsPhysicallyValid) {
       if (info.name == "pick_up") {
         EXPECT_LT(v.wrist_min_z, 0.13 * ch.height_factor);
       }
-      // starts and ends in the standing pose
+      // starts in the standing pose and ends in it at the end placement
       const Pose stand = action_standing_pose(ch, pl);
-      EXPECT_LT(pose_distance(ch, poses.front(), stand), 1e-6);
-      EXPECT_LT(pose_distance(ch, poses.back(), stand), 1e-6);
+      EXPECT_LT(pose_distance(ch, poses.front(), stand), 1e-9);
+      const Placement end = info.end_placement(ch, params, pl);
+      EXPECT_LT(pose_distance(ch, poses.back(), action_standing_pose(ch, end)), 1e-9);
+      if (!info.travels) {
+        EXPECT_EQ(end.p_W, pl.p_W);
+        EXPECT_EQ(end.heading_rad, pl.heading_rad);
+      }
       worst.bone_dev_m = std::max(worst.bone_dev_m, v.bone_dev_m);
       worst.min_z_m = std::min(worst.min_z_m, v.min_z_m);
       worst.slide_mm = std::max(worst.slide_mm, v.slide_mm);
@@ -148,7 +155,8 @@ TEST(CorpusActionsTest, ParameterExtremesAreValid) {
       p.amplitude = corner & 2 ? 1.0 : 0.5;
       p.variant = corner & 4 ? 1 : 0;
       p.hold_s = corner & 1 ? 0.0 : 3.0;
-      p.repetitions = corner & 1 ? 6 : 1;
+      p.repetitions = corner & 1 ? (info.name == "jump_forward" ? 2 : 6) : 1;
+      if (info.name == "jump_forward") p.distance_m = corner & 2 ? 1.0 : 0.3;
       const Validity v = measure(ch, info.generate(ch, p, Placement{}, rng));
       SCOPED_TRACE(params_json(p).dump());
       EXPECT_GE(v.min_z_m, -1e-6);
@@ -258,6 +266,8 @@ TEST(CorpusActionsTest, StanceFeetStayExactlyPlanted) {
       const Placement pl{Eigen::Vector2d(-1.0, 2.0), -0.4 * static_cast<double>(seed)};
       const auto poses = info.generate(ch, params, pl, rng);
       const auto stand = fk_frame(ch.skeleton, action_standing_pose(ch, pl));
+      const auto stand_end =
+          fk_frame(ch.skeleton, action_standing_pose(ch, info.end_placement(ch, params, pl)));
       const int moving = limb_side_of(params.limb);
       for (size_t t = 0; t < poses.size(); ++t) {
         const auto p = fk_frame(ch.skeleton, poses[t]);
@@ -268,7 +278,24 @@ TEST(CorpusActionsTest, StanceFeetStayExactlyPlanted) {
           const double ankle_d = (p[ankle] - stand[ankle]).norm();
           SCOPED_TRACE(info.name + " frame " + std::to_string(t) + " foot " + std::to_string(s));
           const bool stance = s != moving;
-          if (info.name == "jump" || info.name == "hop") {
+          if (info.name == "jump_forward") {
+            // on the floor: on its start or its end spot (two jumps: or half way)
+            if (p[toe].z() < ch.toe_height_m + 1e-9) {
+              const double to_end = (p[toe] - stand_end[toe]).head<2>().norm();
+              const Vector3d mid = 0.5 * (stand[toe] + stand_end[toe]);
+              const double to_mid = (p[toe] - mid).head<2>().norm();
+              EXPECT_LT(std::min({toe_xy, to_end, params.repetitions == 2 ? to_mid : 1.0}),
+                        1e-9);
+            }
+          } else if (info.name == "spin") {
+            // the pivot toe (the turning side) never moves; the other ends on its new spot
+            if (s == limb_side_of(params.limb)) {
+              EXPECT_LT((p[toe] - stand[toe]).norm(), 1e-9);
+            }
+            if (t + 1 == poses.size()) {
+              EXPECT_LT((p[toe] - stand_end[toe]).norm(), 1e-9);
+            }
+          } else if (info.name == "jump" || info.name == "hop") {
             if (info.name == "jump" || !stance) {  // a hop's limb is its stance foot
               EXPECT_LT(toe_xy, 1e-9);
             }
@@ -356,12 +383,17 @@ TEST(CorpusActionsTest, FeetStayWhereTheyStarted) {
   const Placement pl{Eigen::Vector2d(2.0, 1.0), 1.2};
   for (const ActionInfo& info : single_actions()) {
     nn::Rng rng(11);
-    const auto poses = info.generate(ch, info.sample_params(rng), pl, rng);
+    const ActionParams params = info.sample_params(rng);
+    const auto poses = info.generate(ch, params, pl, rng);
+    const Placement end = action_end_placement(ch, params, pl);
     for (Side side : {Side::kLeft, Side::kRight}) {
-      const Vector3d toe = action_standing_toe(ch, pl, side);
       const int j = side == Side::kLeft ? kLeftFoot : kRightFoot;
-      EXPECT_LT((fk_frame(ch.skeleton, poses.front())[j] - toe).norm(), 1e-9) << info.name;
-      EXPECT_LT((fk_frame(ch.skeleton, poses.back())[j] - toe).norm(), 1e-9) << info.name;
+      EXPECT_LT((fk_frame(ch.skeleton, poses.front())[j] - action_standing_toe(ch, pl, side)).norm(),
+                1e-9)
+          << info.name;
+      EXPECT_LT((fk_frame(ch.skeleton, poses.back())[j] - action_standing_toe(ch, end, side)).norm(),
+                1e-9)
+          << info.name;
     }
   }
 }
@@ -371,6 +403,82 @@ TEST(CorpusActionsTest, FeetStayWhereTheyStarted) {
 
 namespace umf::corpus {
 namespace {
+
+// The travelling actions move the placement as they say: jump_forward by repetitions x
+// distance_m along the heading, spin by a full or half turn about the pivot toe.
+TEST(CorpusActionsTest, TravellingActionsEndWhereTheySay) {
+  const Character ch = character_make(1.0);
+  const Placement pl{Eigen::Vector2d(0.5, -1.0), 0.3};
+  for (int reps = 1; reps <= 2; ++reps) {
+    ActionParams p;
+    p.action = "jump_forward";
+    p.distance_m = 0.8;
+    p.repetitions = reps;
+    const Placement end = action_end_placement(ch, p, pl);
+    EXPECT_NEAR((end.p_W - pl.p_W).norm(), 0.8 * reps, 1e-12);
+    EXPECT_NEAR(end.heading_rad, pl.heading_rad, 1e-12);
+    nn::Rng rng(1);
+    const auto poses = action_generate(ch, p, pl, rng);
+    // both feet in the air together, and the pelvis goes up
+    bool flight = false;
+    for (const Pose& pose : poses) {
+      const auto q = fk_frame(ch.skeleton, pose);
+      flight |= q[kLeftFoot].z() > ch.toe_height_m + 0.05 && q[kRightFoot].z() > ch.toe_height_m + 0.05;
+    }
+    EXPECT_TRUE(flight);
+  }
+  for (int variant = 0; variant <= 1; ++variant)
+    for (Limb limb : {Limb::kLeft, Limb::kRight}) {
+      ActionParams p;
+      p.action = "spin";
+      p.variant = variant;
+      p.limb = limb;
+      const Placement end = action_end_placement(ch, p, pl);
+      const double turn = (limb == Limb::kLeft ? 1.0 : -1.0) * (variant == 0 ? 2.0 : 1.0) * 3.14159265358979;
+      EXPECT_NEAR(end.heading_rad - pl.heading_rad, turn, 1e-9);
+      // the pivot toe is where it was
+      const Side pivot = limb == Limb::kLeft ? Side::kLeft : Side::kRight;
+      EXPECT_LT((action_standing_toe(ch, end, pivot) - action_standing_toe(ch, pl, pivot)).norm(), 1e-9);
+      // a full turn: the facing went once around (summed frame to frame)
+      nn::Rng rng(2);
+      const auto poses = action_generate(ch, p, pl, rng);
+      double turned = 0.0;
+      const auto yaw = [&](const Pose& pose) {
+        const auto q = fk_frame(ch.skeleton, pose);
+        const Vector3d across = q[kRightHip] - q[kLeftHip];
+        return std::atan2(across.x(), -across.y());
+      };
+      for (size_t t = 1; t < poses.size(); ++t)
+        turned += std::remainder(yaw(poses[t]) - yaw(poses[t - 1]), 2.0 * 3.14159265358979);
+      EXPECT_NEAR(turned, turn, 0.05);
+    }
+}
+
+// Every word any action template can produce is in the bundled vocabulary (every limb, variant,
+// repetition count and the parameters the templates look at).
+TEST(CorpusActionsTest, EveryCaptionWordIsKnown) {
+  const text::Vocab vocab = text::Vocab::load(test::bundled_vocab_path());
+  std::set<std::string> checked;
+  for (const ActionInfo& info : single_actions())
+    for (int limb = 0; limb < 3; ++limb)
+      for (int variant = 0; variant <= 1; ++variant)
+        for (int reps = 1; reps <= 6; ++reps)
+          for (double x : {0.5, 0.75, 1.0}) {
+            ActionParams p;
+            p.action = info.name;
+            p.limb = static_cast<Limb>(limb);
+            p.variant = variant;
+            p.repetitions = reps;
+            p.amplitude = x;
+            p.tempo = 0.7 + 0.7 * (x - 0.5) / 0.5;
+            p.distance_m = x;
+            for (const std::string& s : all_expansions(info.caption(p)))
+              if (checked.insert(s).second) {
+                EXPECT_TRUE(vocab.encode(s).unknown.empty()) << s;
+              }
+          }
+  EXPECT_GT(checked.size(), 100u);
+}
 
 // One arm goes out to the side, not "to the sides" (a caption bug once).
 TEST(CorpusActionsTest, RaiseArmsCaptionCountsTheArms) {

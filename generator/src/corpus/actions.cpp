@@ -26,6 +26,10 @@ struct ActionDef {
   std::string (*caption)(const ActionParams&);
   double (*duration)(const ActionParams&, double hf);  // seconds at height factor hf
   void (*control)(const Ctx&, double, Ctl&);
+  // travelling actions: the placement of the frame at time t (nullptr: the start placement
+  // throughout) and the end placement (nullptr: the frame placement at the end)
+  Placement (*frame_placement)(const Ctx&, const Placement&, double t);
+  Placement (*end_placement)(const Ctx&, const Placement&);
 };
 
 // limb, repetitions in [reps_lo, reps_hi], tempo 0.75..1.3, amplitude 0.65..1, hold 0..0.5 s
@@ -567,26 +571,204 @@ std::string sit_caption(const ActionParams&) {
          "up|and then gets up|and gets back up}";
 }
 
+// ---- jump forward: both feet, crouch and arm swing, push-off forward, flight, landing on the new
+// spot (the feet move only in flight; the pelvis moves from late crouch to the recovery with the
+// flight's constant speed in between)
+// longer jumps fly higher (and longer: the feet travel in flight only)
+double jump_fwd_apex(const ActionParams& p, double hf) {
+  return (0.06 + 0.06 * p.amplitude + 0.08 * p.distance_m) * hf;
+}
+struct ForwardPlan {
+  JumpPlan j;
+  double pre_s = 0.0, post_s = 0.0;  // pelvis travel before take-off and after landing, seconds
+  double v = 0.0;                    // horizontal speed in flight, m/s
+  double take_off() const { return j.t0 + j.crouch_s + j.push_s; }
+  double landing() const { return take_off() + j.flight_s; }
+};
+ForwardPlan forward_plan(const ActionParams& p, double hf, double t0) {
+  ForwardPlan f;
+  f.j = jump_plan(t0, jump_fwd_apex(p, hf), kJumpDepth * hf, p.tempo);
+  f.pre_s = f.j.push_s + 0.4 * f.j.crouch_s;
+  f.post_s = f.j.absorb_s + 0.6 * f.j.rise_s;
+  // pre and post move as far as constant acceleration would: v pre / 2, v post / 2
+  f.v = p.distance_m / (f.j.flight_s + 0.5 * (f.pre_s + f.post_s));
+  return f;
+}
+// quintic from (0, 0 velocity, 0 acceleration) at u = 0 to (d, velocity v, 0 acceleration) at
+// u = T, evaluated at u (clamped)
+double quintic_to(double u, double T, double d, double v) {
+  u = std::clamp(u, 0.0, T);
+  const double x = u / T, vt = v * T;
+  // p(x) = a3 x^3 + a4 x^4 + a5 x^5 with p(1) = d, p'(1) = vT, p''(1) = 0
+  const double a3 = 10.0 * d - 4.0 * vt, a4 = -15.0 * d + 7.0 * vt, a5 = 6.0 * d - 3.0 * vt;
+  return x * x * x * (a3 + x * (a4 + x * a5));
+}
+// forward pelvis and feet offsets of one jump at time t (metres along the heading)
+void forward_offsets(const ForwardPlan& f, double D, double t, double& pelvis_x, double& feet_x) {
+  const double t_off = f.take_off(), t_land = f.landing();
+  const double pre = 0.5 * f.v * f.pre_s, post = 0.5 * f.v * f.post_s;
+  if (t < t_off) {
+    pelvis_x = quintic_to(t - (t_off - f.pre_s), f.pre_s, pre, f.v);
+  } else if (t < t_land) {
+    pelvis_x = pre + f.v * (t - t_off);
+  } else {
+    // mirror of the run-up: from the end backwards
+    pelvis_x = D - quintic_to(t_land + f.post_s - t, f.post_s, post, f.v);
+  }
+  feet_x = D * s5((t - t_off) / f.j.flight_s);
+}
+double jump_fwd_duration(const ActionParams& p, double hf) {
+  double t = 0.1;
+  for (int k = 0; k < p.repetitions; ++k) t = forward_plan(p, hf, t).j.end();
+  return t + 0.1;
+}
+void jump_fwd_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  double t0 = 0.1, done = 0.0;
+  JumpState st;
+  double back = 0.0, up = 0.0, lean = 0.0, pelvis_x = 0.0, feet_x = 0.0;
+  for (int k = 0; k < p.repetitions; ++k) {
+    const ForwardPlan f = forward_plan(p, c.hf, t0);
+    const JumpPlan& j = f.j;
+    if (t < j.end() || k == p.repetitions - 1) {
+      st = jump_state(j, t);
+      forward_offsets(f, p.distance_m, t, pelvis_x, feet_x);
+      const double air = f.take_off();
+      // arms: back in the crouch, forward and up through push-off and flight (slow swings)
+      back = pulse(t, j.t0, j.crouch_s, 0.0, j.push_s + 0.5 * j.flight_s);
+      up = pulse(t, j.t0 + 0.6 * j.crouch_s, 0.4 * j.crouch_s + j.push_s + 0.6 * j.flight_s, 0.0,
+                 0.4 * j.flight_s + j.absorb_s + j.rise_s);
+      const double land = air + j.flight_s;
+      lean = pulse(t, j.t0, j.crouch_s, 0.3 * j.push_s, 0.7 * j.push_s + 0.6 * j.flight_s) +
+             pulse(t, land - 0.4 * j.flight_s, 0.4 * j.flight_s + j.absorb_s, 0.0, j.rise_s);
+      break;
+    }
+    t0 = j.end();
+    done += p.distance_m;
+  }
+  d.pelvis_H = Vector3d(done + pelvis_x - 0.06 * c.hf * lean, 0.0, st.pelvis_dz);
+  d.pelvis = scaled(deg(22.0), lean);
+  d.spine = scaled(deg(14.0), lean);
+  d.neck = scaled(deg(-18.0), lean);
+  const double tuck_m = (0.05 + 0.08 * p.amplitude) * c.hf;
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = deg(-25.0 * back + 55.0 * up);
+    d.arm[s].elbow = deg(15.0 * back + 20.0 * up);
+    d.leg[s].lift_H = Vector3d(done + feet_x, 0.0, st.flight + tuck_m * st.tuck);
+    d.leg[s].heel_rad = heel_pitch(*c.ch, s, st.heel_m);
+    d.leg[s].knee_out = 0.2 * lean;
+  }
+}
+ActionParams jump_fwd_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("jump_forward", rng, false, false, 1, 2);
+  p.distance_m = uni(rng, 0.3, 1.0);
+  return p;
+}
+std::string jump_fwd_caption(const ActionParams& p) {
+  const std::string far = p.distance_m > 0.75 ? "{ far|}" : "";
+  return "{jumps" + far + " forward|leaps" + far + " forward|jumps ahead|hops forward with both "
+         "feet|jumps forward with both feet}" + times_words(p.repetitions);
+}
+Placement jump_fwd_end(const Ctx& c, const Placement& pl) {
+  const double D = c.p.distance_m * c.p.repetitions;
+  Placement end = pl;
+  end.p_W += D * Eigen::Vector2d(std::cos(pl.heading_rad), std::sin(pl.heading_rad));
+  return end;
+}
+
+// ---- spin: the weight goes onto the ball of the foot on the turning side (left foot turning
+// left), the other foot lifts, the body pivots about that toe joint through a full or half turn
+// (the toe stays exactly in place, the foot turns with the body), and the free foot comes down
+// at its standing spot of the new facing
+double spin_turn_s(const ActionParams& p) { return (p.variant == 0 ? 1.5 : 1.0) / p.tempo; }
+double spin_shift_s(const ActionParams& p) { return 0.55 / p.tempo; }
+double spin_duration(const ActionParams& p, double) {
+  return 2.0 * spin_shift_s(p) + spin_turn_s(p) + p.hold_s + 0.1;
+}
+double spin_angle(const ActionParams& p) {
+  return (p.limb == Limb::kLeft ? 1.0 : -1.0) * (p.variant == 0 ? 2.0 : 1.0) * kPi;
+}
+Placement spin_placement(const Ctx& c, const Placement& pl, double t) {
+  const ActionParams& p = c.p;
+  const int pivot = limb_side(p.limb);
+  const double turn = spin_angle(p) * ramp(t, spin_shift_s(p) + 0.5 * p.hold_s, spin_turn_s(p));
+  // the pivot toe, fixed in W; the placement turns about it
+  const Vector3d o_W(pl.p_W.x(), pl.p_W.y(), 0.0);
+  const Vector3d toe_W = o_W + heading_rotation(pl.heading_rad) * c.toe_H[pivot];
+  Placement out;
+  out.heading_rad = pl.heading_rad + turn;
+  const Vector3d o = toe_W - heading_rotation(out.heading_rad) * c.toe_H[pivot];
+  out.p_W = Eigen::Vector2d(o.x(), o.y());
+  return out;
+}
+void spin_control(const Ctx& c, double t, Ctl& d) {
+  const ActionParams& p = c.p;
+  const int pv = limb_side(p.limb), fr = 1 - pv;  // pivot and free foot
+  const double m = spin_shift_s(p);
+  const double r = pulse(t, 0.0, m, c.duration_s - 2.0 * m - 0.1, m);
+  const double spin = pulse(t, 0.6 * m, 0.8 * m, spin_turn_s(p) + p.hold_s - 0.2 * m, 0.8 * m);
+  d.pelvis_H = Vector3d(0.02 * c.hf * r, side_sign(pv) * 0.85 * c.half_width * r, 0.015 * c.hf * r);
+  d.pelvis = deg(3.0 * r);
+  d.spine = deg(4.0 * r);
+  d.neck = deg(-3.0 * r);
+  d.leg[pv].heel_rad = 16.0 * kDeg * r;  // on the ball of the foot
+  d.leg[fr].lift_H = Vector3d(0.0, 0.0, 0.09 * c.hf * r);
+  d.leg[fr].hip = deg(12.0 * r * r);
+  d.leg[fr].knee = deg(45.0 * r * r);
+  // arms drawn in in front of the chest while turning
+  for (int s = 0; s < 2; ++s) {
+    d.arm[s].shoulder = deg(45.0 * spin + 10.0 * r, 15.0 * r);
+    d.arm[s].elbow = deg(85.0 * spin + 15.0 * r);
+  }
+}
+ActionParams spin_sample(nn::Rng& rng) {
+  ActionParams p = base_sample("spin", rng, true, false, 1, 1);
+  p.variant = static_cast<int>(rng.below(2));
+  p.tempo = uni(rng, 0.8, 1.25);
+  p.hold_s = 0.0;
+  return p;
+}
+std::string spin_caption(const ActionParams& p) {
+  const std::string side = p.limb == Limb::kLeft ? "left" : "right";
+  if (p.variant == 0)
+    return "{spins around to the " + side + "|does a full turn to the " + side +
+           "|turns all the way around to the " + side + "|spins in a full circle to the " + side +
+           "|pivots on the " + side + " foot and does a full turn}";
+  return "{turns around to the " + side + "|does a half turn to the " + side +
+         "|spins half way around to the " + side + "|pivots on the " + side +
+         " foot to face the other way}";
+}
+
 // ---- the registry ---------------------------------------------------------------------------
 
 const std::vector<ActionDef>& action_defs() {
   static const std::vector<ActionDef> defs = {
-      {"wave", true, wave_sample, wave_caption, wave_duration, wave_control},
-      {"raise_arms", true, raise_sample, raise_caption, raise_duration, raise_control},
-      {"clap", false, clap_sample, clap_caption, clap_duration, clap_control},
-      {"punch", true, punch_sample, punch_caption, punch_duration, punch_control},
-      {"squat", false, squat_sample, squat_caption, squat_duration, squat_control},
-      {"crouch", false, crouch_sample, crouch_caption, crouch_duration, crouch_control},
-      {"bow", false, bow_sample, bow_caption, bow_duration, bow_control},
-      {"jump", false, jump_sample, jump_caption, jump_duration, jump_control},
-      {"kick", true, kick_sample, kick_caption, kick_duration, kick_control},
-      {"hop", true, hop_sample, hop_caption, hop_duration, hop_control},
-      {"lunge", true, lunge_sample, lunge_caption, lunge_duration, lunge_control},
-      {"stretch", false, stretch_sample, stretch_caption, stretch_duration, stretch_control},
-      {"dance_sway", false, sway_sample, sway_caption, sway_duration, sway_control},
-      {"throw", true, throw_sample, throw_caption, throw_duration, throw_control},
-      {"pick_up", true, pickup_sample, pickup_caption, pickup_duration, pickup_control},
-      {"sit_down", false, sit_sample, sit_caption, sit_duration, sit_control},
+      {"wave", true, wave_sample, wave_caption, wave_duration, wave_control, nullptr, nullptr},
+      {"raise_arms", true, raise_sample, raise_caption, raise_duration, raise_control,
+       nullptr, nullptr},
+      {"clap", false, clap_sample, clap_caption, clap_duration, clap_control, nullptr, nullptr},
+      {"punch", true, punch_sample, punch_caption, punch_duration, punch_control, nullptr, nullptr},
+      {"squat", false, squat_sample, squat_caption, squat_duration, squat_control,
+       nullptr, nullptr},
+      {"crouch", false, crouch_sample, crouch_caption, crouch_duration, crouch_control,
+       nullptr, nullptr},
+      {"bow", false, bow_sample, bow_caption, bow_duration, bow_control, nullptr, nullptr},
+      {"jump", false, jump_sample, jump_caption, jump_duration, jump_control, nullptr, nullptr},
+      {"kick", true, kick_sample, kick_caption, kick_duration, kick_control, nullptr, nullptr},
+      {"hop", true, hop_sample, hop_caption, hop_duration, hop_control, nullptr, nullptr},
+      {"lunge", true, lunge_sample, lunge_caption, lunge_duration, lunge_control, nullptr, nullptr},
+      {"stretch", false, stretch_sample, stretch_caption, stretch_duration, stretch_control,
+       nullptr, nullptr},
+      {"dance_sway", false, sway_sample, sway_caption, sway_duration, sway_control,
+       nullptr, nullptr},
+      {"throw", true, throw_sample, throw_caption, throw_duration, throw_control, nullptr, nullptr},
+      {"pick_up", true, pickup_sample, pickup_caption, pickup_duration, pickup_control,
+       nullptr, nullptr},
+      {"sit_down", false, sit_sample, sit_caption, sit_duration, sit_control, nullptr, nullptr},
+      {"jump_forward", false, jump_fwd_sample, jump_fwd_caption, jump_fwd_duration,
+       jump_fwd_control, nullptr, jump_fwd_end},
+      {"spin", true, spin_sample, spin_caption, spin_duration, spin_control, spin_placement,
+       nullptr},
   };
   return defs;
 }
@@ -605,6 +787,10 @@ void validate(const ActionParams& p) {
   if (!(p.hold_s >= 0.0 && p.hold_s <= 3.0)) fail("actions", "hold_s out of range [0, 3]");
   if (p.repetitions < 1 || p.repetitions > 6) fail("actions", "repetitions out of range [1, 6]");
   if (p.variant < 0 || p.variant > 1) fail("actions", "variant out of range [0, 1]");
+  if (p.action == "jump_forward" && !(p.distance_m >= 0.3 && p.distance_m <= 1.0))
+    fail("actions", "jump_forward distance_m out of range [0.3, 1]");
+  if (p.action == "jump_forward" && p.repetitions > 2)
+    fail("actions", "jump_forward repetitions out of range [1, 2]");
 }
 
 Ctx make_ctx(const Character& ch, const ActionParams& p, const ActionDef& def) {
@@ -621,11 +807,21 @@ std::vector<Pose> generate_def(const ActionDef& def, const Character& ch, const 
   std::vector<Pose> poses;
   poses.reserve(frames);
   for (int64_t f = 0; f < frames; ++f) {
+    const double t = static_cast<double>(f) / kActionFps;
     Ctl d;
-    def.control(c, static_cast<double>(f) / kActionFps, d);
-    poses.push_back(build_pose(c, pl, d));
+    def.control(c, t, d);
+    poses.push_back(build_pose(c, def.frame_placement ? def.frame_placement(c, pl, t) : pl, d));
   }
   return poses;
+}
+
+Placement end_placement_def(const ActionDef& def, const Character& ch, const ActionParams& p,
+                            const Placement& pl) {
+  if (!def.frame_placement && !def.end_placement) return pl;
+  Ctx c = make_ctx(ch, p, def);
+  const int64_t frames = static_cast<int64_t>(std::ceil(c.duration_s * kActionFps)) + 1;
+  c.duration_s = static_cast<double>(frames - 1) / kActionFps;
+  return def.end_placement ? def.end_placement(c, pl) : def.frame_placement(c, pl, c.duration_s);
 }
 
 const char* limb_name(Limb limb) {
@@ -646,6 +842,10 @@ const std::vector<ActionInfo>& single_actions() {
       const ActionDef* d = &def;
       info.generate = [d](const Character& ch, const ActionParams& p, const Placement& pl,
                           nn::Rng& rng) { return generate_def(*d, ch, p, pl, rng); };
+      info.travels = def.frame_placement != nullptr || def.end_placement != nullptr;
+      info.end_placement = [d](const Character& ch, const ActionParams& p, const Placement& pl) {
+        return end_placement_def(*d, ch, p, pl);
+      };
       out.push_back(std::move(info));
     }
     return out;
@@ -668,6 +868,11 @@ std::string action_caption(const ActionParams& params) {
   return action_def(params.action).caption(params);
 }
 
+Placement action_end_placement(const Character& character, const ActionParams& params,
+                               const Placement& placement) {
+  return end_placement_def(action_def(params.action), character, params, placement);
+}
+
 Pose action_standing_pose(const Character& character, const Placement& placement) {
   ActionParams p;
   p.action = "squat";
@@ -682,10 +887,12 @@ Vector3d action_standing_toe(const Character& character, const Placement& placem
 }
 
 nlohmann::json params_json(const ActionParams& p) {
-  return {{"action", p.action},   {"limb", limb_name(p.limb)},
-          {"variant", p.variant}, {"repetitions", p.repetitions},
-          {"tempo", p.tempo},     {"amplitude", p.amplitude},
-          {"hold_s", p.hold_s}};
+  nlohmann::json j = {{"action", p.action},   {"limb", limb_name(p.limb)},
+                      {"variant", p.variant}, {"repetitions", p.repetitions},
+                      {"tempo", p.tempo},     {"amplitude", p.amplitude},
+                      {"hold_s", p.hold_s}};
+  if (p.action == "jump_forward") j["distance_m"] = p.distance_m;
+  return j;
 }
 
 ActionParams params_from_json(const nlohmann::json& j) {
@@ -706,6 +913,7 @@ ActionParams params_from_json(const nlohmann::json& j) {
     p.tempo = j.at("tempo").get<double>();
     p.amplitude = j.at("amplitude").get<double>();
     p.hold_s = j.at("hold_s").get<double>();
+    p.distance_m = j.value("distance_m", 0.0);
     return p;
   } catch (const nlohmann::json::exception& e) {
     fail("params_from_json", e.what());

@@ -110,6 +110,8 @@ GeneratedClip generate_action_clip(nn::Rng& rng, int captions) {
     if (joined > static_cast<size_t>(max_frames)) continue;  // too long: draw another
     poses.insert(poses.end(), next.begin() + (poses.empty() ? 0 : 1), next.end());
     done.push_back(params);
+    // travelling actions (jump_forward, spin): the next one starts where this one ended
+    placement = info.end_placement(character, params, placement);
   }
   // still short of 2 s (only very quick actions drawn): stand still at the end
   while (poses.size() < kMinClipSeconds * kActionFps + 1) poses.push_back(poses.back());
