@@ -25,12 +25,10 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
-// Mean jitter bound, m/s^3: 150 for standing groups (as for actions); walking formations use the
-// walking bound of the locomotion tests (300: walking is about 220 at full speed).
-double jitter_bound(const std::string& name) {
-  if (name == "ring_dance" || name == "group_wave" || name == "group_clap") return 150.0;
-  return 300.0;
-}
+// Mean jitter bound, m/s^3, as for actions and the corpus validity check: walking formations
+// keep under it by walking at a speed that follows the leg length (locomotion at full walking
+// speed is about 220).
+constexpr double kJitterBound = 150.0;
 
 SeparationOptions separation_options(const Scene& scene) {
   SeparationOptions options;
@@ -73,7 +71,7 @@ TEST(CorpusGroupsTest, EveryActivityIsValidForThreeToSixPeople) {
           EXPECT_GE(k.min_z_m, -1e-6);
           EXPECT_LE(k.skating_ratio, 0.05);
           EXPECT_LE(k.planted_slide_mean_mm, 2.0);
-          EXPECT_LE(k.jitter_mean_m_per_s3, jitter_bound(name));
+          EXPECT_LE(k.jitter_mean_m_per_s3, kJitterBound);
           worst.bone_m = std::max(worst.bone_m, k.bone_length_range_max_m);
           worst.min_z_m = std::min(worst.min_z_m, k.min_z_m);
           worst.slide_mm = std::max(worst.slide_mm, k.planted_slide_mean_mm);
@@ -179,6 +177,16 @@ TEST(CorpusGroupsTest, FormationsDoWhatTheySay) {
       EXPECT_GT((ground(ms, last_s) - centre_of(s)).norm() - (ground(ms, 0) - centre_of(s)).norm(),
                 2.0);
     }
+    // gather and line up end standing still; scatter starts standing still
+    const GeneratedClip l0 = generate_group_clip(rng, n, "line_up");
+    for (const GeneratedClip* clip : {&g, &l0})
+      for (const Motion& m : clip->scene.people) {
+        const int64_t last = m.num_frames() - 1;
+        EXPECT_LT((m.joint_d(last, kPelvis) - m.joint_d(last - 1, kPelvis)).norm(), 1e-6);
+        EXPECT_LT((m.joint_d(last, kLeftWrist) - m.joint_d(last - 1, kLeftWrist)).norm(), 1e-6);
+      }
+    for (const Motion& m : s.scene.people)
+      EXPECT_LT((m.joint_d(1, kPelvis) - m.joint_d(0, kPelvis)).norm(), 1e-3);
     // follow the leader: everyone on the same circle, the leader in front
     const GeneratedClip f = generate_group_clip(rng, n, "follow_the_leader");
     const double radius = f.actions[0][0]["params"]["turn_radius_m"].get<double>();

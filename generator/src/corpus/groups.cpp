@@ -9,6 +9,7 @@
 #include "pose_control.h"
 #include "umf/generator/corpus/captions.h"
 #include "umf/motion/error.h"
+#include "umf/motion/metrics.h"
 
 namespace umf::corpus {
 
@@ -91,12 +92,18 @@ std::vector<VerbPhrases> activity_phrases(const std::string& name) {
              "{{gathers|comes together|meets} in the {middle|center}|walks {towards|toward|to} "
              "the {middle|center}{ from different directions|}}"}};
   if (name == "scatter")
-    return {{"{scatter{ in different directions| in all directions|}|walk away from each "
+    return {// 0: walking on, 1: stopping farther apart (the same words fit both)
+            {"{scatter{ in different directions| in all directions|}|walk away from each "
              "other{ in different directions|}|spread out{ in different directions| in all "
              "directions|}|walk {outward|away} in different directions|split up and walk away}",
              "{spreads out{ in different directions| in all directions|}|splits up and "
              "walks away{ in different directions|}|breaks up and walks off in different "
-             "directions}"}};
+             "directions}"},
+            {"{{scatter|spread out|walk away from each other} {in different directions|in all "
+             "directions} and {stop|then stop|come to a stop}|walk {outward|away} in different "
+             "directions and stop}",
+             "{spreads out|splits up} {in different directions|in all directions} and "
+             "{stops|then stops|comes to a stop}"}};
   if (name == "follow_the_leader")
     return {
         // 0: counterclockwise (turning left)
@@ -151,8 +158,15 @@ nlohmann::json locomotion_entry(const LocomotionParams& p, const std::string& ro
       {{{"name", locomotion_action_name(p)}, {"role", role}, {"params", params}}});
 }
 
+// Walking speeds, m/s per unit of height factor: jerk grows with the step frequency, so the
+// speed follows the leg length (mean jitter stays under 150 m/s^3 for every height factor)
+constexpr double kWalkSpeedMin = 0.8, kWalkSpeedMax = 1.2;
+
+// a walking speed for a person of height factor hf
+double walk_speed(nn::Rng& rng, double hf) { return hf * uni(rng, kWalkSpeedMin, kWalkSpeedMax); }
+
 // a straight walk of duration_s from start_xy along heading_rad at speed_mps
-LocomotionParams straight_walk(nn::Rng& rng, const Vector2d& start_xy, double heading_rad,
+LocomotionParams straight_walk(double hf, const Vector2d& start_xy, double heading_rad,
                                double speed_mps, double duration_s) {
   LocomotionParams p;
   p.kind = LocomotionKind::kStraight;
@@ -160,15 +174,25 @@ LocomotionParams straight_walk(nn::Rng& rng, const Vector2d& start_xy, double he
   p.speed_mps = speed_mps;
   p.duration_s = duration_s;
   p.fps = kFps;
-  p.height_factor = draw_height_factor(rng);
+  p.height_factor = hf;
   p.heading_rad = heading_rad;
   p.start_xy = start_xy;
   return p;
 }
 
+// locomotion_generate, with the gait style drawn again (up to 3 more times) while the toes skate
+// (GMD skating ratio > 0.04): the smallest characters (height factor below about 0.88) skate
+// with some styles
+LocomotionResult walk_generate(const LocomotionParams& p, nn::Rng& rng) {
+  LocomotionResult result = locomotion_generate(p, rng);
+  for (int retry = 0; retry < 3 && motion_metrics(result.motion).skating_ratio > 0.04; ++retry)
+    result = locomotion_generate(p, rng);
+  return result;
+}
+
 void add_locomotion(GeneratedClip& clip, nn::Rng& rng, const LocomotionParams& p,
                     const std::string& role, const nlohmann::json& extra) {
-  clip.scene.people.push_back(locomotion_generate(p, rng).motion);
+  clip.scene.people.push_back(walk_generate(p, rng).motion);
   clip.actions.push_back(locomotion_entry(p, role, extra));
 }
 
@@ -181,8 +205,10 @@ double frame_duration(double seconds) {
 GeneratedClip walk_in_line(nn::Rng& rng, int n, int variant) {
   const bool column = variant == 0;
   const double heading = uni(rng, -kPi, kPi);
-  const double speed = locomotion_default_speed(LocomotionKind::kStraight, Gait::kWalk) *
-                       uni(rng, 0.75, 1.05);
+  std::vector<double> hf(n);
+  for (double& h : hf) h = draw_height_factor(rng);
+  // one speed for all: what suits the shortest legs
+  const double speed = walk_speed(rng, *std::min_element(hf.begin(), hf.end()));
   const double duration = frame_duration(uni(rng, 3.0, 8.0));
   const double spacing = column ? uni(rng, 1.5, 2.0) : uni(rng, 0.95, 1.25);
   const Vector2d front(uni(rng, -2.0, 2.0), uni(rng, -2.0, 2.0));
@@ -194,7 +220,7 @@ GeneratedClip walk_in_line(nn::Rng& rng, int n, int variant) {
     const double across =
         column ? uni(rng, -0.1, 0.1) : ((n - 1) / 2.0 - k) * spacing;
     const Vector2d start = front + along * dir2(heading) + across * left2(heading);
-    const LocomotionParams p = straight_walk(rng, start, heading, speed, duration);
+    const LocomotionParams p = straight_walk(hf[k], start, heading, speed, duration);
     const std::string role = column ? (k == 0 ? "leader" : "follower") : "member";
     add_locomotion(clip, rng, p, role,
                    {{"formation", column ? "column" : "row"}, {"spacing_m", spacing},
@@ -219,47 +245,128 @@ double radius_for_chord(double chord_m, double angle_gap) {
   return chord_m / (2.0 * std::sin(0.5 * angle_gap));
 }
 
-// spread out on a wide circle, everyone walks towards the centre and arrives on a small circle
-// (neighbours >= 0.95 m apart) at the end
+// One walker of a formation that starts and/or stops standing: the walk and when it starts.
+struct Walker {
+  LocomotionParams params;
+  LocomotionResult result;
+  int64_t delay = 0;  // standing frames before the walk starts (needs start_standing)
+  std::string role;
+  nlohmann::json extra;
+};
+
+// Walks `distance_m` (> 0) or for `duration_s` from standing and/or to standing.
+Walker walker_make(nn::Rng& rng, LocomotionParams p, int64_t delay, const std::string& role,
+                   nlohmann::json extra) {
+  Walker w;
+  w.params = p;
+  w.result = walk_generate(p, rng);
+  w.delay = delay;
+  w.role = role;
+  w.extra = std::move(extra);
+  return w;
+}
+
+// Everyone on one clock: standing before a delayed start, standing after an early stop, all to
+// the frame count of the longest (at least 2 s). A walker only waits standing (start_standing)
+// and only holds its last pose when it ended standing (end_standing).
+void add_walkers(GeneratedClip& clip, std::vector<Walker>& walkers) {
+  int64_t frames = kMinClipFrames;
+  for (const Walker& w : walkers)
+    frames = std::max<int64_t>(frames, w.delay + static_cast<int64_t>(w.result.poses.size()));
+  for (Walker& w : walkers) {
+    const std::vector<Pose>& walk = w.result.poses;
+    std::vector<Pose> poses(static_cast<size_t>(w.delay), walk.front());
+    poses.insert(poses.end(), walk.begin(), walk.end());
+    poses.resize(static_cast<size_t>(frames), walk.back());
+    nlohmann::json extra = w.extra;
+    extra["delay_s"] = static_cast<double>(w.delay) / kFps;
+    extra["start_standing"] = w.params.start_standing;
+    extra["end_standing"] = w.params.end_standing;
+    if (w.params.distance_m > 0) extra["distance_m"] = w.params.distance_m;
+    extra["walk_duration_s"] = w.result.duration_s;
+    LocomotionParams shown = w.params;
+    shown.speed_mps = w.result.speed_mps;
+    shown.duration_s = w.result.duration_s;
+    clip.scene.people.push_back(motion_from_poses(w.result.character, poses, kFps));
+    clip.actions.push_back(locomotion_entry(shown, w.role, extra));
+  }
+}
+
+// A straight walk of distance_m from standing to standing, `delay` frames late, that ends by
+// 10 s: the distance shrinks until it fits, the start moving up (keep_end) or the end back.
+Walker stop_and_go(nn::Rng& rng, LocomotionParams p, int64_t delay, bool keep_end,
+                   const std::string& role, nlohmann::json extra) {
+  p.start_standing = p.end_standing = true;
+  for (;;) {
+    Walker w = walker_make(rng, p, delay, role, extra);
+    if (delay + static_cast<int64_t>(w.result.poses.size()) <= kMaxClipFrames ||
+        p.distance_m < 0.5)
+      return w;
+    if (keep_end) {
+      p.start_xy += 0.15 * p.distance_m * dir2(p.heading_rad);
+      if (extra.contains("start_radius_m"))
+        extra["start_radius_m"] = extra["start_radius_m"].get<double>() - 0.15 * p.distance_m;
+    }
+    p.distance_m *= 0.85;
+  }
+}
+
+// spread out on a wide circle, everyone starts walking towards the centre (a little apart in
+// time) and stops on a small circle (neighbours >= 0.95 m apart), facing the middle
 GeneratedClip gather(nn::Rng& rng, int n) {
   double min_gap = 0.0;
   const std::vector<double> angles = circle_angles(rng, n, 0.4, min_gap);
   const Vector2d centre(uni(rng, -2.0, 2.0), uni(rng, -2.0, 2.0));
   const double end_spacing = uni(rng, 0.95, 1.25);
   const double end_radius = std::max(0.8, radius_for_chord(end_spacing, min_gap));
-  const double duration = frame_duration(uni(rng, 3.0, 7.0));
-  GeneratedClip clip;
+  const double walk_s = uni(rng, 2.5, 6.0);  // about how long the walk lasts at full speed
+  std::vector<Walker> walkers;
   for (int k = 0; k < n; ++k) {
-    const double speed = uni(rng, 0.95, 1.45);
+    const double hf = draw_height_factor(rng), speed = walk_speed(rng, hf);
     const double r_end = end_radius + uni(rng, 0.0, 0.3);
-    const double r_start = r_end + speed * duration;
-    const LocomotionParams p =
-        straight_walk(rng, centre + r_start * dir2(angles[k]), angles[k] + kPi, speed, duration);
-    add_locomotion(clip, rng, p, "member",
-                   {{"centre_xy", xy_json(centre)}, {"start_radius_m", r_start},
-                    {"end_radius_m", r_end}, {"end_spacing_m", end_spacing}});
+    const double r_start = r_end + speed * walk_s * uni(rng, 0.8, 1.2);
+    LocomotionParams p =
+        straight_walk(hf, centre + r_start * dir2(angles[k]), angles[k] + kPi, speed, 4.0);
+    p.distance_m = r_start - r_end;
+    const int64_t delay = std::llround(uni(rng, 0.0, 0.6) * kFps);
+    walkers.push_back(stop_and_go(rng, p, delay, true, "member",
+                                  {{"centre_xy", xy_json(centre)}, {"start_radius_m", r_start},
+                                   {"end_radius_m", r_end}, {"end_spacing_m", end_spacing}}));
   }
+  GeneratedClip clip;
+  add_walkers(clip, walkers);
   return clip;
 }
 
-// close together on a small circle (neighbours >= 1 m apart), everyone walks outward
-GeneratedClip scatter(nn::Rng& rng, int n) {
+// standing close together on a small circle (neighbours >= 1 m apart), everyone sets off
+// outward, each in their own direction (a little apart in time); variant 1 stops after a while
+GeneratedClip scatter(nn::Rng& rng, int n, bool stop) {
   double min_gap = 0.0;
   const std::vector<double> angles = circle_angles(rng, n, 0.4, min_gap);
   const Vector2d centre(uni(rng, -2.0, 2.0), uni(rng, -2.0, 2.0));
   const double start_spacing = uni(rng, 1.0, 1.25);
   const double start_radius = std::max(0.7, radius_for_chord(start_spacing, min_gap));
-  const double duration = frame_duration(uni(rng, 3.0, 7.0));
-  GeneratedClip clip;
+  const double total_s = frame_duration(uni(rng, 3.5, 7.0));  // without stopping: the clip
+  const double walk_s = uni(rng, 2.5, 5.5);                   // stopping: about the walk
+  std::vector<Walker> walkers;
   for (int k = 0; k < n; ++k) {
-    const double speed = uni(rng, 0.95, 1.45);
+    const double hf = draw_height_factor(rng), speed = walk_speed(rng, hf);
     const double r_start = start_radius + uni(rng, 0.0, 0.2);
-    const LocomotionParams p =
-        straight_walk(rng, centre + r_start * dir2(angles[k]), angles[k], speed, duration);
-    add_locomotion(clip, rng, p, "member",
-                   {{"centre_xy", xy_json(centre)}, {"start_radius_m", r_start},
-                    {"start_spacing_m", start_spacing}});
+    const int64_t delay = std::llround(uni(rng, 0.0, 0.6) * kFps);
+    LocomotionParams p = straight_walk(hf, centre + r_start * dir2(angles[k]), angles[k], speed,
+                                       total_s - static_cast<double>(delay) / kFps);
+    const nlohmann::json extra = {{"centre_xy", xy_json(centre)}, {"start_radius_m", r_start},
+                                  {"start_spacing_m", start_spacing}};
+    if (stop) {
+      p.distance_m = speed * walk_s * uni(rng, 0.8, 1.2);
+      walkers.push_back(stop_and_go(rng, p, delay, false, "member", extra));
+    } else {
+      p.start_standing = true;
+      walkers.push_back(walker_make(rng, p, delay, "member", extra));
+    }
   }
+  GeneratedClip clip;
+  add_walkers(clip, walkers);
   return clip;
 }
 
@@ -271,8 +378,9 @@ GeneratedClip follow_the_leader(nn::Rng& rng, int n, int variant) {
   const double gap = uni(rng, 1.5, 2.0);  // arc length between neighbours, metres
   // the leader never catches up with the last one: circumference >= 1.3 n gaps
   const double radius = std::max(uni(rng, 2.5, 4.5), 1.3 * n * gap / (2.0 * kPi));
-  const double speed = locomotion_default_speed(LocomotionKind::kCurved, Gait::kWalk) *
-                       uni(rng, 0.75, 1.0);
+  std::vector<double> hf(n);
+  for (double& h : hf) h = draw_height_factor(rng);
+  const double speed = walk_speed(rng, *std::min_element(hf.begin(), hf.end()));
   const double duration = frame_duration(uni(rng, 4.0, 9.0));
   const Vector2d centre(uni(rng, -1.5, 1.5), uni(rng, -1.5, 1.5));
   const double leader_heading = uni(rng, -kPi, kPi);
@@ -281,7 +389,7 @@ GeneratedClip follow_the_leader(nn::Rng& rng, int n, int variant) {
     // on a curved path the pelvis is at centre - sign r left(heading)
     const double heading = leader_heading - sign * k * gap / radius;
     LocomotionParams p =
-        straight_walk(rng, centre - sign * radius * left2(heading), heading, speed, duration);
+        straight_walk(hf[k], centre - sign * radius * left2(heading), heading, speed, duration);
     p.kind = LocomotionKind::kCurved;
     p.turn_radius_m = radius;
     p.turn_left = turn_left;
@@ -291,22 +399,26 @@ GeneratedClip follow_the_leader(nn::Rng& rng, int n, int variant) {
   return clip;
 }
 
-// from staggered distances behind a line, everyone walks straight into their slot; all arrive
-// together at the end, side by side, facing one way
+// from staggered distances behind a line, everyone walks straight into their slot (starting a
+// little apart in time) and stops there: a line side by side, everyone facing the same way
 GeneratedClip line_up(nn::Rng& rng, int n) {
   const double heading = uni(rng, -kPi, kPi);
   const double spacing = uni(rng, 0.95, 1.25);
-  const double duration = frame_duration(uni(rng, 3.0, 7.0));
   const Vector2d line_centre(uni(rng, -2.0, 2.0), uni(rng, -2.0, 2.0));
-  GeneratedClip clip;
+  std::vector<Walker> walkers;
   for (int k = 0; k < n; ++k) {
-    const double speed = uni(rng, 0.9, 1.45);
+    const double hf = draw_height_factor(rng), speed = walk_speed(rng, hf);
+    const double depth = uni(rng, 2.0, 7.5);  // start behind the line, metres
     const Vector2d slot = line_centre + ((n - 1) / 2.0 - k) * spacing * left2(heading);
-    const Vector2d start = slot - speed * duration * dir2(heading);
-    const LocomotionParams p = straight_walk(rng, start, heading, speed, duration);
-    add_locomotion(clip, rng, p, "member",
-                   {{"slot_xy", xy_json(slot)}, {"spacing_m", spacing}, {"slot", k}});
+    LocomotionParams p = straight_walk(hf, slot - depth * dir2(heading), heading, speed, 4.0);
+    p.distance_m = depth;
+    const int64_t delay = std::llround(uni(rng, 0.0, 1.0) * kFps);
+    walkers.push_back(stop_and_go(rng, p, delay, true, "member",
+                                  {{"slot_xy", xy_json(slot)}, {"spacing_m", spacing},
+                                   {"slot", k}}));
   }
+  GeneratedClip clip;
+  add_walkers(clip, walkers);
   return clip;
 }
 
@@ -664,7 +776,8 @@ GeneratedClip generate_group_clip(nn::Rng& rng, int people, const std::string& n
   } else if (chosen == "gather") {
     clip = gather(rng, people);
   } else if (chosen == "scatter") {
-    clip = scatter(rng, people);
+    variant = static_cast<int>(rng.below(2));
+    clip = scatter(rng, people, variant == 1);
   } else if (chosen == "follow_the_leader") {
     variant = static_cast<int>(rng.below(2));
     clip = follow_the_leader(rng, people, variant);

@@ -11,12 +11,15 @@
 //                      arm IK), swaying and bobbing together, or side-stepping around the ring
 //   group_wave         a loose group standing and facing one way; everyone waves, each with their
 //                      own hand and timing
-//   gather             spread out on a wide circle, everyone walks towards the common centre
-//   scatter            close together, everyone walks outward, each in their own direction
-//   follow_the_leader  a column on one circle (same centre and radius), each started further
-//                      behind on the arc
-//   line_up            from staggered distances behind a line, everyone walks into their slot of
-//                      a side-by-side line facing one way
+//   gather             spread out on a wide circle, everyone starts from standing (a little apart
+//                      in time), walks towards the common centre and stops on a small circle
+//                      facing the middle
+//   scatter            standing close together, everyone sets off outward, each in their own
+//                      direction; walking on to the end, or stopping farther apart
+//   follow_the_leader  a column walking on one circle (same centre, radius and speed), each
+//                      started further behind on the arc
+//   line_up            from staggered distances behind a line, everyone walks from standing into
+//                      their slot and stops: a line side by side, everyone facing the same way
 //   group_clap         a loose group standing and facing one way, everyone claps
 //
 // Frames: W = Z-up world, metres, ground at z = 0; 30 fps; 2 to 10 s per clip; every person has
