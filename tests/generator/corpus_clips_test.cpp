@@ -124,3 +124,85 @@ TEST(CorpusClipsTest, ActionClipsAreValidSequencesWithCaptions) {
 
 }  // namespace
 }  // namespace umf::corpus
+
+namespace umf::corpus {
+namespace {
+
+// mean horizontal slide of the toe joints over frame pairs within 1 cm of their lowest height
+// (the rig's toes rest at 0.035 m), mm per frame
+double planted_slide_mm(const Motion& m) {
+  double sum = 0.0;
+  int64_t n = 0;
+  for (int f : {kLeftFoot, kRightFoot}) {
+    double lowest = 1e9;
+    for (int64_t t = 0; t < m.num_frames(); ++t) lowest = std::min(lowest, m.joint_d(t, f).z());
+    for (int64_t t = 0; t + 1 < m.num_frames(); ++t) {
+      const Eigen::Vector3d a = m.joint_d(t, f), b = m.joint_d(t + 1, f);
+      if (a.z() < lowest + 0.01 && b.z() < lowest + 0.01) sum += (b - a).head<2>().norm(), ++n;
+    }
+  }
+  return n > 0 ? 1000.0 * sum / static_cast<double>(n) : 0.0;
+}
+
+TEST(CorpusClipsTest, SequenceClipsMixLocomotionAndActionsSeamlessly) {
+  const text::Vocab vocab = text::Vocab::load(test::bundled_vocab_path());
+  std::set<std::string> names;
+  int threes = 0;
+  double worst_jitter = 0.0, worst_skating = 0.0, worst_slide = 0.0, skating_sum = 0.0;
+  constexpr int kClips = 30;
+  for (int64_t i = 0; i < kClips; ++i) {
+    nn::Rng rng(clip_seed(3, i));
+    const GeneratedClip clip = generate_sequence_clip(rng);
+    ASSERT_EQ(clip.scene.num_people(), 1);
+    const Motion& m = clip.scene.people[0];
+    SCOPED_TRACE(clip.actions.dump());
+    EXPECT_GE(m.duration_s(), 2.0 - 1e-9);
+    EXPECT_LE(m.duration_s(), 10.0 + 1e-9);
+    const MotionMetrics metrics = motion_metrics(m);
+    EXPECT_LE(metrics.bone_length_range_max_m, 1e-4);
+    EXPECT_GE(metrics.min_z_m, -1e-6);
+    EXPECT_LE(metrics.skating_ratio, 0.05);
+    EXPECT_LE(planted_slide_mm(m), 2.0);
+    // a join with a velocity jump would show as a spike: the max stays in the gaits' range
+    EXPECT_LE(metrics.jitter_mean_m_per_s3, 450.0);
+    worst_jitter = std::max(worst_jitter, metrics.jitter_mean_m_per_s3);
+    worst_skating = std::max(worst_skating, metrics.skating_ratio);
+    worst_slide = std::max(worst_slide, planted_slide_mm(m));
+    skating_sum += metrics.skating_ratio;
+    const auto& actions = clip.actions[0];
+    ASSERT_GE(actions.size(), 2u);
+    ASSERT_LE(actions.size(), 3u);
+    threes += actions.size() == 3;
+    if (i < 6) std::printf("  %s (%.1f s)\n", clip.scene.texts[0].c_str(), m.duration_s());
+    bool loco = false;
+    for (const auto& a : actions) {
+      names.insert(a["name"].get<std::string>());
+      loco |= a["params"].contains("start_standing");
+    }
+    EXPECT_TRUE(loco);
+    EXPECT_GE(clip.scene.texts.size(), 3u);
+    for (const std::string& caption : clip.scene.texts) {
+      EXPECT_TRUE(vocab.encode(caption).unknown.empty()) << caption;
+      EXPECT_TRUE(caption.find("then") != std::string::npos ||
+                  caption.find("after that") != std::string::npos)
+          << caption;
+    }
+  }
+  std::printf("sequences: worst jitter %.1f m/s^3, worst skating %.4f (mean %.4f), worst slide "
+              "%.3f mm, %zu names, %d of %d with three segments\n",
+              worst_jitter, worst_skating, skating_sum / kClips, worst_slide, names.size(), threes,
+              kClips);
+  EXPECT_GE(names.size(), 12u);
+  EXPECT_GE(threes, 3);
+}
+
+TEST(CorpusClipsTest, SameSeedSameSequence) {
+  nn::Rng a(clip_seed(9, 1)), b(clip_seed(9, 1));
+  const GeneratedClip x = generate_sequence_clip(a), y = generate_sequence_clip(b);
+  EXPECT_EQ(x.scene.people[0].p_W, y.scene.people[0].p_W);
+  EXPECT_EQ(x.scene.texts, y.scene.texts);
+  EXPECT_EQ(x.actions, y.actions);
+}
+
+}  // namespace
+}  // namespace umf::corpus

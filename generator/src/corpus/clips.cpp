@@ -75,14 +75,20 @@ std::string locomotion_action_name(const LocomotionParams& p) {
 }
 
 nlohmann::json locomotion_params_json(const LocomotionParams& p) {
-  return {{"speed_m_per_s", p.speed_mps > 0 ? p.speed_mps : locomotion_default_speed(p.kind, p.gait)},
-          {"turn_radius_m", p.turn_radius_m},
-          {"turn_left", p.turn_left},
-          {"move_left", p.move_left},
-          {"turn_rate_rad_per_s", p.turn_rate_rps},
-          {"duration_s", p.duration_s},
-          {"height_factor", p.height_factor},
-          {"heading_rad", p.heading_rad}};
+  nlohmann::json j = {
+      {"speed_m_per_s", p.speed_mps > 0 ? p.speed_mps : locomotion_default_speed(p.kind, p.gait)},
+      {"turn_radius_m", p.turn_radius_m},
+      {"turn_left", p.turn_left},
+      {"move_left", p.move_left},
+      {"turn_rate_rad_per_s", p.turn_rate_rps},
+      {"duration_s", p.duration_s},
+      {"height_factor", p.height_factor},
+      {"heading_rad", p.heading_rad}};
+  // only when set, so plain locomotion keeps its JSON
+  if (p.start_standing) j["start_standing"] = true;
+  if (p.end_standing) j["end_standing"] = true;
+  if (p.distance_m > 0) j["distance_m"] = p.distance_m;
+  return j;
 }
 
 
@@ -153,6 +159,92 @@ GeneratedClip generate_locomotion_clip(nn::Rng& rng, int captions) {
   clip.actions = nlohmann::json::array(
       {nlohmann::json::array({{{"name", locomotion_action_name(params)},
                                {"params", locomotion_params_json(params)}}})});
+  return clip;
+}
+
+GeneratedClip generate_sequence_clip(nn::Rng& rng, int captions) {
+  const double hf = rng.uniform(float(kMinHeightFactor), float(kMaxHeightFactor));
+  const Character character = character_make(hf);
+  Placement placement;
+  placement.p_W = Eigen::Vector2d(rng.uniform(-2.f, 2.f), rng.uniform(-2.f, 2.f));
+  placement.heading_rad = rng.uniform(-3.14159265f, 3.14159265f);
+  const int wanted = rng.uniform() < 0.6f ? 2 : 3;
+  const int loco_at = static_cast<int>(rng.below(static_cast<uint64_t>(wanted)));  // at least one
+  const int max_frames = static_cast<int>(kMaxClipSeconds * kActionFps) + 1;
+  const auto& actions = single_actions();
+  // locomotion kinds of a sequence: travel weighted towards walking
+  static const LocomotionKind kKinds[] = {
+      LocomotionKind::kStraight, LocomotionKind::kStraight, LocomotionKind::kStraight,
+      LocomotionKind::kCurved,   LocomotionKind::kCurved,   LocomotionKind::kBackward,
+      LocomotionKind::kSideways, LocomotionKind::kTurnInPlace};
+
+  struct Segment {
+    std::string verbs;     // caption template
+    nlohmann::json entry;  // {"name", "params"}
+  };
+  std::vector<Pose> poses;
+  std::vector<Segment> done;
+  for (int attempt = 0; attempt < 30 && static_cast<int>(done.size()) < wanted; ++attempt) {
+    const int i = static_cast<int>(done.size());
+    const int left_frames = max_frames - static_cast<int>(poses.size());
+    // frames kept for the segments after this one: 2.6 s for the locomotion, 1.5 s an action
+    int reserved = 0;
+    for (int j = i + 1; j < wanted; ++j) reserved += j == loco_at ? 78 : 45;
+    // a locomotion segment where it was drawn, otherwise an action or (now and then) locomotion
+    const bool loco = i == loco_at || (i != loco_at && rng.uniform() < 0.25f);
+    std::vector<Pose> next;
+    Segment seg;
+    if (loco) {
+      const LocomotionKind kind = kKinds[rng.below(std::size(kKinds))];
+      const bool travels = kind == LocomotionKind::kStraight || kind == LocomotionKind::kCurved;
+      const float r = rng.uniform();
+      const Gait gait = !travels ? Gait::kWalk : r < 0.55f ? Gait::kWalk : r < 0.85f ? Gait::kJog
+                                                                                    : Gait::kRun;
+      LocomotionParams p = locomotion_sample_params(kind, gait, rng);
+      p.height_factor = hf;
+      p.start_xy = placement.p_W;
+      p.heading_rad = placement.heading_rad;
+      p.start_standing = p.end_standing = true;
+      p.duration_s = rng.uniform(2.5f, 5.0f);
+      const double room_s = (left_frames - 1 - reserved) / kActionFps;
+      if (room_s < 2.5) continue;
+      p.duration_s = std::min(p.duration_s, room_s);
+      LocomotionResult result;
+      try {
+        result = locomotion_generate(p, rng);
+      } catch (const Error&) {
+        continue;  // too short to start and stop at this gait: draw again
+      }
+      next = std::move(result.poses);
+      seg.verbs = locomotion_caption_template(p);
+      seg.entry = {{"name", locomotion_action_name(p)}, {"params", locomotion_params_json(p)}};
+      placement = result.end_placement;
+    } else {
+      const ActionInfo& info = actions[rng.below(actions.size())];
+      const ActionParams params = info.sample_params(rng);
+      next = info.generate(character, params, placement, rng);
+      const size_t joined = poses.empty() ? next.size() : poses.size() + next.size() - 1;
+      if (joined + reserved > static_cast<size_t>(max_frames)) continue;
+      seg.verbs = action_caption(params);
+      seg.entry = {{"name", params.action}, {"params", params_json(params)}};
+      placement = info.end_placement(character, params, placement);
+    }
+    poses.insert(poses.end(), next.begin() + (poses.empty() ? 0 : 1), next.end());
+    done.push_back(std::move(seg));
+  }
+  while (poses.size() < kMinClipSeconds * kActionFps + 1) poses.push_back(poses.back());
+
+  GeneratedClip clip;
+  clip.scene.people.push_back(motion_from_poses(character, poses, kActionFps));
+  clip.scene.source = {{"kind", "umf-corpus"}, {"generator", "sequence"}};
+  clip.scene.texts = distinct_captions(captions, [&] {
+    std::vector<std::string> phrases;
+    for (const Segment& seg : done) phrases.push_back(expand_template(seg.verbs, rng));
+    return sentence(singular_subject(rng), join_sequence(phrases, rng));
+  });
+  nlohmann::json person = nlohmann::json::array();
+  for (const Segment& seg : done) person.push_back(seg.entry);
+  clip.actions = nlohmann::json::array({person});
   return clip;
 }
 

@@ -3,9 +3,10 @@
 // clip_seed(S, i), so a corpus is the same whatever the thread count or the order of work.
 //
 // Single-person locomotion clips (walk, jog, run straight or curved, backwards, sideways, turn in
-// place, stand idle) and in-place action clips (actions.h, alone or in sequences of two or
-// three), with captions from templates that follow the parameters (speed words, left/right and
-// clockwise for turns, the side of sided actions, the order of actions). Two-person
+// place, stand idle), action clips (actions.h, alone or in sequences of two or three) and mixed
+// sequences of locomotion and actions, with captions from templates that follow the parameters
+// (speed words, left/right and clockwise for turns, the side of sided actions, the order of
+// actions). Two-person
 // interactions are in interactions.h.
 #pragma once
 
@@ -45,6 +46,15 @@ nlohmann::json locomotion_params_json(const LocomotionParams& params);
 // and ends in the standing pose at one placement, so they chain without seams), 2 to 10 s, with
 // captions that name them in order ("squats, then jumps").
 GeneratedClip generate_action_clip(nn::Rng& rng, int captions = 3);
+
+// A single-person clip of two or three segments that mix locomotion and actions ("walks forward,
+// then waves", "jogs in a circle, then jumps", "squats, then walks backwards"): at least one
+// locomotion segment (walk, jog or run straight or curved, backwards, sideways, turn in place,
+// with start_standing and end_standing so that every join is the standing pose), each segment
+// starting at the previous one's end placement; 2 to 10 s; captions name the segments in order
+// (join_sequence); actions lists every segment in order: {"name", "params"} (locomotion names and
+// params as for locomotion clips, with "start_standing" / "end_standing").
+GeneratedClip generate_sequence_clip(nn::Rng& rng, int captions = 3);
 
 // A single-person locomotion clip of a random kind, gait and parameters, with `captions`
 // distinct captions (fewer only if the templates cannot make that many).
