@@ -92,6 +92,7 @@ const std::vector<Benchmark>& benchmarks() {
       {"features", "InterGen 262-dim features of the CMU clip and back", bench_features},
       {"scene_io", "write and read an 8-person scene of the CMU clip", bench_scene_io},
       engine_benchmark(),
+      corpus_benchmark(),
   };
   return all;
 }

@@ -1,11 +1,17 @@
 // `umf corpus add|stats`: the training-data folder (layout in generator/data/corpus_io.h).
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <regex>
 
 #include "cli_util.h"
 #include "commands.h"
+#include "umf/generator/corpus/build.h"
 #include "umf/generator/data/corpus_io.h"
+#include "umf/motion/error.h"
 
 namespace umf::cli {
 namespace {
@@ -27,6 +33,7 @@ nlohmann::json stats_json(const data::CorpusStats& s) {
              return j;
            }()},
           {"clips_per_action", s.clips_per_action},
+          {"clips_per_activity", s.clips_per_activity},
           {"duration_s", {{"min", s.min_duration_s}, {"mean", s.mean_duration_s},
                           {"max", s.max_duration_s}, {"total", s.total_duration_s}}},
           {"captions", s.captions},
@@ -43,6 +50,8 @@ void print_stats(const std::string& dir, const data::CorpusStats& s) {
     std::printf("  people %-3d %lld clips\n", n, static_cast<long long>(count));
   for (const auto& [action, count] : s.clips_per_action)
     std::printf("  action %-24s %lld clips\n", action.c_str(), static_cast<long long>(count));
+  for (const auto& [activity, count] : s.clips_per_activity)
+    std::printf("  %-31s %lld clips\n", activity.c_str(), static_cast<long long>(count));
   std::printf("  duration  min %.2f s, mean %.2f s, max %.2f s\n", s.min_duration_s,
               s.mean_duration_s, s.max_duration_s);
   std::printf("  captions  %lld, vocabulary %zu words, %zu missing from the word vectors\n",
@@ -50,10 +59,89 @@ void print_stats(const std::string& dir, const data::CorpusStats& s) {
   for (const std::string& w : s.missing_words) std::printf("  missing   %s\n", w.c_str());
 }
 
+struct BuildCliOptions {
+  std::string out;
+  int64_t clips = 0;
+  uint64_t seed = 1;
+  std::string people = "1-6";
+  int threads = 0;
+  bool quiet = false;
+};
+
+// "3" or "1-6" -> {low, high}; throws Error naming the option otherwise.
+std::pair<int, int> parse_people(const std::string& text) {
+  std::smatch m;
+  if (std::regex_match(text, m, std::regex(R"((\d)(?:-(\d))?)"))) {
+    const int low = std::stoi(m[1]);
+    const int high = m[2].matched ? std::stoi(m[2]) : low;
+    if (low >= corpus::kMinCorpusPeople && high <= corpus::kMaxCorpusPeople && low <= high)
+      return {low, high};
+  }
+  throw Error("--people '" + text + "': expected N or LOW-HIGH within 1-6, e.g. 2 or 1-6");
+}
+
+// A progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool quiet) : quiet_(quiet), tty_(::isatty(2) == 1) {}
+  void update(int64_t done, int64_t total) {
+    if (quiet_) return;
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const int percent = static_cast<int>(100 * done / total);
+    if (tty_) {
+      const auto now = std::chrono::steady_clock::now();
+      if (done != total && now - last_ < std::chrono::milliseconds(100)) return;
+      last_ = now;
+      const int filled = static_cast<int>(30 * done / total);
+      const double eta = done > 0 ? seconds * double(total - done) / double(done) : 0.0;
+      std::fprintf(stderr, "\r[%.*s%*s] %3d%% %lld/%lld clips, %.0f s, %.0f s left ", filled,
+                   "##############################", 30 - filled, "", percent,
+                   static_cast<long long>(done), static_cast<long long>(total), seconds, eta);
+      if (done == total) std::fputc('\n', stderr);
+    } else if (percent / 10 > last_decile_ || done == total) {
+      last_decile_ = percent / 10;
+      std::fprintf(stderr, "%3d%% %lld/%lld clips, %.0f s\n", percent,
+                   static_cast<long long>(done), static_cast<long long>(total), seconds);
+    }
+  }
+
+ private:
+  bool quiet_, tty_;
+  int last_decile_ = 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_{};
+};
+
 }  // namespace
 
 void register_corpus(Registry& registry) {
   CLI::App* group = registry.add_group(registry.app(), "corpus", "Training-data folders");
+
+  auto build = std::make_shared<BuildCliOptions>();
+  CLI::App* build_cmd = registry.add(*group, "build", "Generate a captioned procedural corpus of 1 to 6 people", [build] {
+    corpus::CorpusBuildOptions options;
+    options.out = build->out;
+    options.clips = build->clips;
+    options.seed = build->seed;
+    std::tie(options.min_people, options.max_people) = parse_people(build->people);
+    options.threads = build->threads;
+    auto bar = std::make_shared<ProgressBar>(build->quiet);
+    options.progress = [bar](int64_t done, int64_t total) { bar->update(done, total); };
+    const corpus::CorpusBuildReport report = corpus::corpus_build(options);
+    std::printf("wrote %lld clips (%.1f min of motion) to %s in %.1f s: train %lld, val %lld, test %lld\n",
+                static_cast<long long>(report.clips), report.motion_seconds / 60.0,
+                build->out.c_str(), report.wall_seconds,
+                static_cast<long long>(report.clips_per_split.at("train")),
+                static_cast<long long>(report.clips_per_split.at("val")),
+                static_cast<long long>(report.clips_per_split.at("test")));
+    return kExitOk;
+  });
+  build_cmd->add_option("--out", build->out, "Corpus folder to create (new or empty)")->required();
+  build_cmd->add_option("--clips", build->clips, "Number of clips")->required()->check(CLI::Range(int64_t{1}, int64_t{10'000'000}));
+  build_cmd->add_option("--seed", build->seed, "Seed: the same seed gives byte-identical files")->default_val(1);
+  build_cmd->add_option("--people", build->people, "Number of people per clip, N or LOW-HIGH within 1-6")->default_val("1-6");
+  build_cmd->add_option("--threads", build->threads, "Worker threads (0: one per core)")->default_val(0)->check(CLI::Range(0, 256));
+  build_cmd->add_flag("--quiet", build->quiet, "No progress bar");
 
   auto add = std::make_shared<CorpusCliOptions>();
   CLI::App* add_cmd = registry.add(*group, "add", "Add real clips (scene files with captions) to a corpus folder", [add] {

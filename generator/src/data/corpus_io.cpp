@@ -140,6 +140,10 @@ CorpusStats corpus_stats(const fs::path& root, const text::Vocab* vocab) {
         names.insert("real:" + scene.source.value("kind", std::string("unknown")));
       }
       for (const std::string& name : names) ++stats.clips_per_action[name];
+      if (scene.source.contains("interaction") && scene.source["interaction"].is_string())
+        ++stats.clips_per_activity["interaction:" + scene.source["interaction"].get<std::string>()];
+      if (scene.source.contains("activity") && scene.source["activity"].is_string())
+        ++stats.clips_per_activity["group:" + scene.source["activity"].get<std::string>()];
       for (const std::string& caption : scene.texts) {
         ++stats.captions;
         for (const std::string& token : text::tokenize(caption)) ++stats.caption_words[token];

@@ -25,6 +25,9 @@ struct Benchmark {
 // The engine benchmark (engine_bench.cpp).
 const Benchmark& engine_benchmark();
 
+// The corpus-building benchmark (corpus_bench.cpp).
+const Benchmark& corpus_benchmark();
+
 // Every registered benchmark, in a fixed order.
 const std::vector<Benchmark>& benchmarks();
 

@@ -47,6 +47,9 @@ struct CorpusStats {
   std::map<std::string, int64_t> clips_per_split;
   std::map<int, int64_t> clips_per_people;         // N -> clips
   std::map<std::string, int64_t> clips_per_action;  // action name (or "real:<source kind>")
+  // multi-person clips per kind: "interaction:<name>" (source "interaction") and
+  // "group:<name>" (source "activity")
+  std::map<std::string, int64_t> clips_per_activity;
   double min_duration_s = 0, mean_duration_s = 0, max_duration_s = 0, total_duration_s = 0;
   int64_t captions = 0;
   std::map<std::string, int64_t> caption_words;     // token -> occurrences
