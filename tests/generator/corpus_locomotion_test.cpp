@@ -32,11 +32,13 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
-// Mean jerk bounds, m/s^3 (see Metrics). Measured (seeds 1..3, worst): walk 220, jog 366, run 696,
-// backward 149, sideways 95, turn in place 35, idle 0; the real CMU 01_01 clip (mostly slow
-// playground moves, not a walk): 166. The swing leg dominates (a 0.4 s swing over a metre with
-// quintic profiles); jerk grows with the cube of the gait frequency.
-double jerk_bound(Gait gait) { return gait == Gait::kWalk ? 300.0 : gait == Gait::kJog ? 450.0 : 800.0; }
+// Mean jerk bounds, m/s^3 (see Metrics). Measured (seeds 1..3, worst): walk 165 (220 before the
+// walking step grew to 0.66 m at 1.35 m/s, the stance leg to 0.97 of its length and the swing
+// window to 0.93 of the swing), jog 356, run 679, backward 119, sideways 80, turn in place 34,
+// idle 0; the real CMU 01_01 clip (mostly slow playground moves, not a walk): 166. The swing
+// leg dominates (knees, ankles and toes: a 0.4 s swing over a metre with quintic profiles);
+// jerk grows with the cube of the gait frequency.
+double jerk_bound(Gait gait) { return gait == Gait::kWalk ? 200.0 : gait == Gait::kJog ? 450.0 : 800.0; }
 
 struct Metrics {
   double bone_dev_m = 0;       // max |bone length - skeleton's|

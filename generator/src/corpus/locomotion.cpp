@@ -57,7 +57,8 @@ Vector2d left_dir(double heading) { return {-std::sin(heading), std::cos(heading
 
 struct GaitSpec {
   double duty = 0.6;            // stance fraction of the stride
-  double height_frac = 0.985;   // hip-ankle distance at mid-stance, fraction of leg length
+  double height_frac = 0.97;    // hip-ankle distance at mid-stance, fraction of leg length
+                                // (walking: the knee stays off full extension, lower jerk)
   double bob_m = 0.035;         // vertical bob, peak to peak (walking: at least what reach needs)
   bool bob_high_mid_stance = true;  // walking vaults over the stance leg; jog/run compress
   double sway_m = 0.025;        // lateral sway amplitude towards the stance foot, metres
@@ -540,8 +541,8 @@ class Synthesizer {
   // the toe and foot yaw during the swing from footstep prev to next, u in [0, 1]
   Footstep swing_toe(const Footstep& prev, const Footstep& next, double u,
                      double clearance) const {
-    constexpr double kLiftDelay = 0.05;  // the toe rises before it moves forward
-    constexpr double kArrive = 0.95;     // ... and is over its footstep before it comes down
+    constexpr double kLiftDelay = 0.035;  // the toe rises before it moves forward
+    constexpr double kArrive = 0.965;    // ... and is over its footstep before it comes down
     const double w = s5((u - kLiftDelay) / (kArrive - kLiftDelay));
     const double rise = s5(u / 0.3) * s5((1.0 - u) / 0.45);
     Footstep toe;
@@ -813,7 +814,7 @@ double locomotion_default_speed(LocomotionKind kind, Gait gait) {
 }
 
 double locomotion_default_step_length(LocomotionKind kind, Gait gait, double speed_mps) {
-  double base_m = 0.56, base_speed = 1.35;
+  double base_m = 0.66, base_speed = 1.35;
   switch (kind) {
     case LocomotionKind::kBackward: base_m = 0.45, base_speed = 0.9; break;
     case LocomotionKind::kSideways: base_m = 0.25, base_speed = 0.5; break;
