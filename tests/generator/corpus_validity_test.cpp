@@ -84,9 +84,10 @@ TEST(CorpusValidityTest, GeneratedClipsOfEveryKindAreValid) {
     skating += t.skating_frames;
     pairs += t.frame_pairs;
     std::printf("  %-34s %3d clips, skating %.4f, worst slide %.2f mm, jerk %.0f (peak %.0f) m/s^3, "
-                "clearance %.3f m\n",
+                "clearance %s\n",
                 kind.c_str(), t.clips, double(t.skating_frames) / double(std::max<int64_t>(1, t.frame_pairs)),
-                t.worst_slide_mm, t.worst_jitter, t.worst_peak, t.worst_clearance_m);
+                t.worst_slide_mm, t.worst_jitter, t.worst_peak,
+                t.worst_clearance_m < 1e8 ? (std::to_string(t.worst_clearance_m) + " m").c_str() : "-");
   }
   EXPECT_LE(double(skating) / double(pairs), 0.10);  // the corpus-wide GMD ratio
   EXPECT_GE(tally.size(), 2u + composed_interactions().size() + group_activities().size());

@@ -43,9 +43,11 @@ int draw_people(nn::Rng& rng, int min_people, int max_people) {
 }
 
 GeneratedClip generate_single(nn::Rng& rng) {
-  // locomotion 45 %, in-place actions and their sequences 55 %
-  if (rng.uniform() < 0.45f) return generate_locomotion_clip(rng);
-  return generate_action_clip(rng);
+  // locomotion 45 %, in-place actions 35 %, sequences of locomotion and actions 20 %
+  const float u = rng.uniform();
+  if (u < 0.45f) return generate_locomotion_clip(rng);
+  if (u < 0.80f) return generate_action_clip(rng);
+  return generate_sequence_clip(rng);
 }
 
 GeneratedClip generate_for(nn::Rng& rng, int people) {
