@@ -206,3 +206,40 @@ TEST(CorpusClipsTest, SameSeedSameSequence) {
 
 }  // namespace
 }  // namespace umf::corpus
+
+namespace umf::corpus {
+namespace {
+
+// Speed words agree with the verbs: no "sprints ... slowly", "strolls quickly", "runs slowly
+// quickly"; stroll only when slow, sprint and race only when fast.
+TEST(CorpusClipsTest, SpeedWordsMatchTheVerbs) {
+  for (int kind : {0, 1})
+    for (int gait = 0; gait < 3; ++gait)
+      for (double f : {0.7, 1.0, 1.3}) {
+        LocomotionParams p;
+        p.kind = static_cast<LocomotionKind>(kind);
+        p.gait = static_cast<Gait>(gait);
+        p.speed_mps = f * locomotion_default_speed(p.kind, p.gait);
+        for (const std::string& s : all_expansions(locomotion_caption_template(p))) {
+          const bool slow = s.find("slow") != std::string::npos || s.find("leisurely") != std::string::npos;
+          const bool fast = s.find("quickly") != std::string::npos || s.find("fast") != std::string::npos ||
+                            s.find("brisk") != std::string::npos || s.find("full speed") != std::string::npos;
+          EXPECT_FALSE(slow && fast) << s;
+          if (s.find("sprints") != std::string::npos || s.find("races") != std::string::npos) {
+            EXPECT_GT(f, 1.2) << s;
+          }
+          if (s.find("strolls") != std::string::npos) {
+            EXPECT_LT(f, 0.8) << s;
+          }
+          if (f > 1.2) {
+            EXPECT_FALSE(slow) << s;
+          }
+          if (f < 0.8) {
+            EXPECT_FALSE(fast) << s;
+          }
+        }
+      }
+}
+
+}  // namespace
+}  // namespace umf::corpus

@@ -824,6 +824,15 @@ Placement end_placement_def(const ActionDef& def, const Character& ch, const Act
   return def.end_placement ? def.end_placement(c, pl) : def.frame_placement(c, pl, c.duration_s);
 }
 
+// The action's template with, now and then, a tempo word where the tempo is far from 1 (the
+// samplers draw 0.75..1.3).
+std::string caption_with_tempo(const ActionDef& def, const ActionParams& p) {
+  const std::string verbs = def.caption(p);
+  if (p.tempo >= 1.22) return verbs + "{ quickly| fast|}";
+  if (p.tempo <= 0.82) return verbs + "{ slowly|}";
+  return verbs;
+}
+
 const char* limb_name(Limb limb) {
   return limb == Limb::kLeft ? "left" : limb == Limb::kRight ? "right" : "both";
 }
@@ -838,8 +847,8 @@ const std::vector<ActionInfo>& single_actions() {
       info.name = def.name;
       info.sided = def.sided;
       info.sample_params = def.sample;
-      info.caption = def.caption;
       const ActionDef* d = &def;
+      info.caption = [d](const ActionParams& p) { return caption_with_tempo(*d, p); };
       info.generate = [d](const Character& ch, const ActionParams& p, const Placement& pl,
                           nn::Rng& rng) { return generate_def(*d, ch, p, pl, rng); };
       info.travels = def.frame_placement != nullptr || def.end_placement != nullptr;
@@ -865,7 +874,7 @@ std::vector<Pose> action_generate(const Character& character, const ActionParams
 }
 
 std::string action_caption(const ActionParams& params) {
-  return action_def(params.action).caption(params);
+  return caption_with_tempo(action_def(params.action), params);
 }
 
 Placement action_end_placement(const Character& character, const ActionParams& params,

@@ -10,20 +10,30 @@
 namespace umf::corpus {
 namespace {
 
-// A speed adverb matching how fast the gait goes relative to its default.
-std::string speed_words(const LocomotionParams& p) {
+// How fast the gait goes relative to its default: -1 slow, 0 normal, +1 fast.
+int speed_class(const LocomotionParams& p) {
   const double nominal = locomotion_default_speed(p.kind, p.gait);
   const double speed = p.speed_mps > 0 ? p.speed_mps : nominal;
-  if (speed < 0.85 * nominal) return "{ slowly| at a slow pace| leisurely|}";
-  if (speed > 1.15 * nominal) return "{ quickly| fast| at a brisk pace|}";
-  return "{| at a steady pace| at a normal pace}";
+  return speed < 0.85 * nominal ? -1 : speed > 1.15 * nominal ? 1 : 0;
 }
 
-std::string gait_verbs(Gait gait) {
+// A speed adverb matching the speed class (the verbs below never contradict it).
+std::string speed_words(const LocomotionParams& p) {
+  switch (speed_class(p)) {
+    case -1: return p.gait == Gait::kWalk ? "{ slowly| at a slow pace| leisurely|}"
+                                          : "{ slowly| at a slow pace|}";
+    case 1: return p.gait == Gait::kWalk ? "{ quickly| fast| at a brisk pace|}"
+                                         : "{ quickly| fast| at full speed|}";
+    default: return "{| at a steady pace| at a normal pace}";
+  }
+}
+
+// Verbs of a gait that agree with its speed: strolling is slow, sprinting and racing fast.
+std::string gait_verbs(Gait gait, int speed) {
   switch (gait) {
-    case Gait::kWalk: return "{walks|strolls|steps}";
-    case Gait::kJog: return "{jogs|runs slowly|trots}";
-    case Gait::kRun: return "{runs|sprints|races}";
+    case Gait::kWalk: return speed < 0 ? "{walks|strolls}" : "{walks}";
+    case Gait::kJog: return "{jogs|trots}";
+    case Gait::kRun: return speed > 0 ? "{runs|sprints|races}" : "{runs}";
   }
   return "{walks}";
 }
@@ -42,13 +52,15 @@ std::string locomotion_caption_template(const LocomotionParams& p) {
   const std::string spin = p.turn_left ? "counterclockwise" : "clockwise";
   switch (p.kind) {
     case LocomotionKind::kStraight:
-      return gait_verbs(p.gait) + " {forward|ahead|straight ahead|in a straight line}" +
-             speed_words(p);
+      return gait_verbs(p.gait, speed_class(p)) +
+             " {forward|ahead|straight ahead|in a straight line}" + speed_words(p);
     case LocomotionKind::kCurved:
-      return gait_verbs(p.gait) + " {in a {curve|circle|arc} to the " + side + "|around " + spin +
-             "|in a " + spin + " circle|along a curved path to the " + side + "}" + speed_words(p);
+      return gait_verbs(p.gait, speed_class(p)) + " {in a {curve|circle|arc} to the " + side +
+             "|around " + spin + "|in a " + spin + " circle|along a curved path to the " + side +
+             "}" + speed_words(p);
     case LocomotionKind::kBackward:
-      return "{walks|steps|moves} {backwards|backward}{ slowly| carefully|}";
+      return "{walks|steps|moves} {backwards|backward}" +
+             std::string(speed_class(p) > 0 ? "{ quickly|}" : "{ slowly| carefully|}");
     case LocomotionKind::kSideways:
       return "{steps|walks|shuffles|moves} sideways to the " +
              std::string(p.move_left ? "left" : "right");
