@@ -1,7 +1,9 @@
 // `umf corpus add|stats`: the training-data folder (layout in generator/data/corpus_io.h).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -10,6 +12,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "umf/generator/corpus/build.h"
+#include "umf/generator/corpus/validity.h"
 #include "umf/generator/data/corpus_io.h"
 #include "umf/motion/error.h"
 
@@ -142,6 +145,53 @@ void register_corpus(Registry& registry) {
   build_cmd->add_option("--people", build->people, "Number of people per clip, N or LOW-HIGH within 1-6")->default_val("1-6");
   build_cmd->add_option("--threads", build->threads, "Worker threads (0: one per core)")->default_val(0)->check(CLI::Range(0, 256));
   build_cmd->add_flag("--quiet", build->quiet, "No progress bar");
+
+  auto check = std::make_shared<CorpusCliOptions>();
+  CLI::App* check_cmd = registry.add(*group, "check", "Check every procedural clip against the corpus validity criteria", [check] {
+    auto bar = std::make_shared<ProgressBar>(check->json);
+    const corpus::CorpusCheck c = corpus::corpus_check(
+        check->dir, {}, 0, [bar](int64_t done, int64_t total) { bar->update(done, total); });
+    const corpus::ClipValidity& w = c.worst;
+    if (check->json) {
+      std::cout << nlohmann::json{{"clips", c.clips},
+                                  {"real_clips", c.real_clips},
+                                  {"invalid_clips", c.invalid_clips},
+                                  {"skating_ratio", c.skating_ratio},
+                                  {"worst", {{"bone_range_m", w.bone_range_m},
+                                             {"min_z_m", w.min_z_m},
+                                             {"planted_slide_mean_mm", w.planted_slide_mean_mm},
+                                             {"skating_ratio", w.skating_ratio},
+                                             {"jitter_mean_m_per_s3", w.jitter_mean_m_per_s3},
+                                             {"joint_speed_m_per_s", w.max_joint_speed_m_per_s},
+                                             {"limb_bend_deg", w.max_limb_bend_deg},
+                                             {"min_clearance_m", c.clips > 0 && std::isfinite(w.min_clearance_m) ? nlohmann::json(w.min_clearance_m) : nlohmann::json()}}},
+                                  {"problems", c.problems}}
+                       .dump()
+                << "\n";
+    } else {
+      std::printf("%s: %lld procedural clips checked (%lld real clips not checked), %lld invalid\n",
+                  check->dir.c_str(), static_cast<long long>(c.clips),
+                  static_cast<long long>(c.real_clips), static_cast<long long>(c.invalid_clips));
+      std::printf("  corpus foot-skating ratio %.4f (limit 0.10)\n", c.skating_ratio);
+      std::printf("  worst clip: bone range %.2g m, lowest joint %.4f m, planted slide %.2f mm/frame, "
+                  "skating %.4f,\n              mean jerk %.0f m/s^3, joint speed %.1f m/s, "
+                  "knee/elbow bend %.0f deg, clearance %.3f m\n",
+                  w.bone_range_m, w.min_z_m, w.planted_slide_mean_mm, w.skating_ratio,
+                  w.jitter_mean_m_per_s3, w.max_joint_speed_m_per_s, w.max_limb_bend_deg,
+                  w.min_clearance_m);
+      constexpr size_t kShown = 20;
+      for (size_t i = 0; i < std::min(kShown, c.problems.size()); ++i)
+        std::printf("  invalid %s\n", c.problems[i].c_str());
+      if (c.problems.size() > kShown)
+        std::printf("  ... and %zu more problem(s) (--json lists up to %zu)\n",
+                    c.problems.size() - kShown, corpus::kMaxReportedProblems);
+    }
+    if (c.invalid_clips > 0 || c.skating_ratio > 0.10)
+      throw Error(check->dir + ": " + std::to_string(c.invalid_clips) + " invalid clip(s), corpus skating ratio " + std::to_string(c.skating_ratio));
+    return kExitOk;
+  });
+  check_cmd->add_option("dir", check->dir, "Corpus folder")->required();
+  check_cmd->add_flag("--json", check->json, "Print one JSON object (and no progress)");
 
   auto add = std::make_shared<CorpusCliOptions>();
   CLI::App* add_cmd = registry.add(*group, "add", "Add real clips (scene files with captions) to a corpus folder", [add] {

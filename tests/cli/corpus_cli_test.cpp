@@ -35,6 +35,15 @@ TEST(CorpusCliTest, BuildsACorpusThatStatsDescribes) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("40 clips"));
   EXPECT_THAT(r.out, HasSubstr("people 1"));
+  r = run_umf("corpus check --json " + out, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto check = nlohmann::json::parse(r.out);
+  EXPECT_EQ(check["clips"], 40);
+  EXPECT_EQ(check["invalid_clips"], 0);
+  EXPECT_LE(check["skating_ratio"].get<double>(), 0.10);
+  r = run_umf("corpus check " + out, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("40 procedural clips checked"));
 }
 
 TEST(CorpusCliTest, PeopleOptionLimitsTheClips) {

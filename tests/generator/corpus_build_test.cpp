@@ -8,6 +8,8 @@
 #include <set>
 
 #include "test_paths.h"
+#include "umf/generator/corpus/validity.h"
+#include "umf/generator/data/corpus_io.h"
 #include "umf/generator/data/dataset.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
@@ -143,6 +145,31 @@ TEST(CorpusBuildTest, RefusesBadOptionsAndWritesNothing) {
   options.out = dir / "empty";
   EXPECT_EQ(corpus_build(options).clips, 2);
   EXPECT_TRUE(fs::exists(dir / "empty" / "train.txt"));
+}
+
+// corpus_check reads a built folder back: every clip valid, then one clip broken on disk is found.
+TEST(CorpusBuildTest, CheckFindsABrokenClipInABuiltFolder) {
+  const fs::path dir = test::scratch_dir();
+  CorpusBuildOptions options;
+  options.out = dir / "c";
+  options.clips = 12;
+  options.seed = 4;
+  corpus_build(options);
+  CorpusCheck check = corpus_check(dir / "c", {}, 2);
+  EXPECT_EQ(check.clips, 12);
+  EXPECT_EQ(check.invalid_clips, 0) << (check.problems.empty() ? "" : check.problems[0]);
+  EXPECT_LE(check.skating_ratio, 0.10);
+  EXPECT_GT(check.worst.frame_pairs, 12 * 59);
+
+  // clip 3 with one wrist pulled 5 cm off its forearm in one frame
+  GeneratedClip clip = corpus_generate_clip(4, 3);
+  clip.scene.people[0].joint(20, kRightWrist) += Eigen::Vector3f(0.05f, 0.0f, 0.0f);
+  data::corpus_write_clip(dir / "c", corpus_clip_id(3), clip.scene, clip.actions);
+  check = corpus_check(dir / "c", {}, 1);
+  EXPECT_EQ(check.invalid_clips, 1);
+  ASSERT_FALSE(check.problems.empty());
+  EXPECT_EQ(check.problems[0].rfind(corpus_clip_id(3) + ": ", 0), 0u) << check.problems[0];
+  EXPECT_THROW(corpus_check(dir / "nothing"), Error);
 }
 
 }  // namespace

@@ -4,8 +4,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <atomic>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <set>
+#include <thread>
 
+#include "umf/generator/data/dataset.h"
 #include "umf/motion/error.h"
 
 namespace umf::corpus {
@@ -125,6 +131,90 @@ ClipValidity clip_validity(const Scene& scene, const ValidityLimits& limits) {
   check(v.min_clearance_m >= clearance,
         format("persons come %.3g m close (limit %.3g)", v.min_clearance_m, clearance));
   return v;
+}
+
+namespace {
+
+// Folds one clip's figures into the running worst.
+void fold_worst(ClipValidity& worst, const ClipValidity& v) {
+  worst.bone_range_m = std::max(worst.bone_range_m, v.bone_range_m);
+  worst.min_z_m = std::min(worst.min_z_m, v.min_z_m);
+  worst.planted_slide_mean_mm = std::max(worst.planted_slide_mean_mm, v.planted_slide_mean_mm);
+  worst.skating_ratio = std::max(worst.skating_ratio, v.skating_ratio);
+  worst.skating_frames += v.skating_frames;
+  worst.frame_pairs += v.frame_pairs;
+  worst.jitter_mean_m_per_s3 = std::max(worst.jitter_mean_m_per_s3, v.jitter_mean_m_per_s3);
+  worst.jitter_max_m_per_s3 = std::max(worst.jitter_max_m_per_s3, v.jitter_max_m_per_s3);
+  worst.max_joint_speed_m_per_s = std::max(worst.max_joint_speed_m_per_s, v.max_joint_speed_m_per_s);
+  worst.max_limb_bend_deg = std::max(worst.max_limb_bend_deg, v.max_limb_bend_deg);
+  worst.min_clearance_m = std::min(worst.min_clearance_m, v.min_clearance_m);
+}
+
+}  // namespace
+
+CorpusCheck corpus_check(const std::filesystem::path& root, const ValidityLimits& limits,
+                         int threads, const std::function<void(int64_t, int64_t)>& progress) {
+  if (data::detect_dataset(root) != data::DatasetKind::kCorpus)
+    throw Error(root.string() + ": not a umf corpus folder (motions/ and texts/)");
+  // every listed clip once, in split order
+  std::vector<std::pair<const data::DatasetIndex*, size_t>> clips;
+  std::vector<data::DatasetIndex> indexes;
+  std::set<std::string> seen;
+  for (const char* split : {"train", "val", "test"})
+    if (std::filesystem::exists(root / (std::string(split) + ".txt")))
+      indexes.push_back(data::dataset_open(root, split));
+  for (const data::DatasetIndex& index : indexes)
+    for (size_t i = 0; i < index.ids.size(); ++i)
+      if (seen.insert(index.ids[i]).second) clips.emplace_back(&index, i);
+
+  CorpusCheck check;
+  check.worst.min_z_m = check.worst.min_clearance_m = std::numeric_limits<double>::infinity();
+  std::vector<std::string> problems;
+  std::atomic<size_t> next{0};
+  std::mutex mutex;
+  std::exception_ptr error;
+  std::atomic<bool> failed{false};
+  int64_t done = 0;
+  auto work = [&] {
+    try {
+      for (size_t k = next++; k < clips.size() && !failed; k = next++) {
+        const data::DatasetIndex& index = *clips[k].first;
+        const size_t i = clips[k].second;
+        const Scene scene = data::dataset_clip(index, i);
+        const bool procedural = scene.source.value("kind", std::string()) == "umf-corpus";
+        const ClipValidity v = procedural ? clip_validity(scene, limits) : ClipValidity{};
+        std::lock_guard<std::mutex> lock(mutex);
+        if (procedural) {
+          ++check.clips;
+          fold_worst(check.worst, v);
+          if (!v.valid()) ++check.invalid_clips;
+          for (const std::string& problem : v.problems)
+            problems.push_back(index.ids[i] + ": " + problem);
+        } else {
+          ++check.real_clips;
+        }
+        ++done;
+        if (progress) progress(done, static_cast<int64_t>(clips.size()));
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!error) error = std::current_exception();
+      failed = true;
+    }
+  };
+  const int n = std::max(1, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < n; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& thread : pool) thread.join();
+  if (error) std::rethrow_exception(error);
+  std::sort(problems.begin(), problems.end());  // the same report whatever the thread timing
+  if (problems.size() > kMaxReportedProblems) problems.resize(kMaxReportedProblems);
+  check.problems = std::move(problems);
+  check.skating_ratio = check.worst.frame_pairs > 0 ? double(check.worst.skating_frames) /
+                                                          double(check.worst.frame_pairs)
+                                                    : 0.0;
+  return check;
 }
 
 }  // namespace umf::corpus

@@ -21,6 +21,8 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -76,5 +78,25 @@ double max_limb_bend_deg(const Motion& motion);
 
 // Checks a clip against the limits. Throws Error when the scene itself is invalid.
 ClipValidity clip_validity(const Scene& scene, const ValidityLimits& limits = {});
+
+inline constexpr size_t kMaxReportedProblems = 1000;
+
+// The check of every procedural clip of a corpus folder (scene source kind "umf-corpus"; real
+// clips added with `umf corpus add` are counted, not checked: real motion capture has its own
+// skating and jerk).
+struct CorpusCheck {
+  int64_t clips = 0;             // procedural clips checked
+  int64_t real_clips = 0;        // other clips, not checked
+  int64_t invalid_clips = 0;
+  std::vector<std::string> problems;  // "<id>: <problem>", the first kMaxReportedProblems sorted
+  double skating_ratio = 0.0;    // corpus-wide GMD ratio: skating frames / frame pairs
+  ClipValidity worst;            // the worst value of each figure over the clips (no problems)
+};
+
+// Reads every clip listed in the splits and checks it, on `threads` threads (0: every core);
+// progress(done, total) is called serialised. Throws Error when the folder is not a corpus.
+CorpusCheck corpus_check(const std::filesystem::path& root, const ValidityLimits& limits = {},
+                         int threads = 0,
+                         const std::function<void(int64_t, int64_t)>& progress = nullptr);
 
 }  // namespace umf::corpus
