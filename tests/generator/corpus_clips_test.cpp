@@ -6,7 +6,9 @@
 #include <set>
 
 #include "test_paths.h"
+#include "umf/generator/corpus/build.h"
 #include "umf/generator/corpus/captions.h"
+#include "umf/generator/corpus/validity.h"
 #include "umf/generator/text/vocab.h"
 #include "umf/motion/error.h"
 #include "umf/motion/metrics.h"
@@ -239,6 +241,35 @@ TEST(CorpusClipsTest, SpeedWordsMatchTheVerbs) {
           }
         }
       }
+}
+
+// Regression: clips 2423, 4069 and 5935 of the seed-1 corpus are sequences of tall characters
+// (height factor 1.135..1.145) with short standing-to-standing locomotion segments (walk
+// backward 2.68 s, walk sideways 2.57 s, walk 2.52 s): each foot stepped once, from its start
+// spot straight to its end spot, so no footstep fitted the pelvis height and it stayed at its
+// 1e9 m sentinel (joints at 2.5e9 m/s, bones 64 m off in float). They are whole now. Clips
+// 3831, 11003, 12482 and 14627 (short fast curved runs from standing to standing, feet at
+// 15.1..15.2 m/s with the longer running step) draw such a segment again.
+TEST(CorpusClipsTest, ShortSequenceSegmentsOfTallCharactersStayWhole) {
+  for (int64_t index : {2423, 4069, 5935, 3831, 11003, 12482, 14627}) {
+    SCOPED_TRACE("clip " + std::to_string(index));
+    const GeneratedClip clip = corpus_generate_clip(1, index);
+    const ClipValidity v = clip_validity(clip.scene);
+    for (const std::string& problem : v.problems) ADD_FAILURE() << problem;
+    EXPECT_LE(v.bone_range_m, 1e-4);
+    EXPECT_LE(v.max_joint_speed_m_per_s, 15.0);
+  }
+  // sequence clips over many seeds: every one valid (a locomotion segment that cannot be
+  // synthesised throws and is drawn again)
+  int sequences = 0;
+  for (uint64_t seed = 0; seed < 150; ++seed) {
+    nn::Rng rng(seed);
+    const GeneratedClip clip = generate_sequence_clip(rng, 1);
+    const ClipValidity v = clip_validity(clip.scene);
+    EXPECT_TRUE(v.valid()) << "seed " << seed << ": " << (v.valid() ? "" : v.problems[0]);
+    ++sequences;
+  }
+  EXPECT_EQ(sequences, 150);
 }
 
 }  // namespace

@@ -156,5 +156,23 @@ TEST(CorpusInteractionsTest, RandomAndUnknownNames) {
   EXPECT_THROW(generate_interaction_clip(rng, "juggle"), Error);
 }
 
+// Regression: clips 451, 2487 and 4571 of the seed-1 corpus (walk_side_by_side) skated 0.056..
+// 0.067 (limit 0.05): slow walks (0.9..1.12 m/s) of small characters. Many side-by-side walks
+// and follows now stay well under the limit.
+TEST(CorpusInteractionsTest, TravelTogetherDoesNotSkate) {
+  double worst = 0.0;
+  for (const char* name : {"walk_side_by_side", "follow"})
+    for (uint64_t seed = 0; seed < 60; ++seed) {
+      nn::Rng rng(seed);
+      const GeneratedClip clip = generate_interaction_clip(rng, name, 1);
+      for (const Motion& person : clip.scene.people) {
+        const MotionMetrics m = motion_metrics(person);
+        EXPECT_LE(m.skating_ratio, 0.03) << name << " seed " << seed;
+        worst = std::max(worst, m.skating_ratio);
+      }
+    }
+  std::printf("travel together: worst skating %.4f\n", worst);
+}
+
 }  // namespace
 }  // namespace umf::corpus

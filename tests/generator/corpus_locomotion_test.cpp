@@ -23,6 +23,7 @@
 
 #include "test_paths.h"
 #include "umf/generator/corpus/actions.h"
+#include "umf/generator/corpus/validity.h"
 #include "umf/motion/error.h"
 #include "umf/motion/importers.h"
 
@@ -32,10 +33,11 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
-// Mean jerk bounds, m/s^3 (see Metrics). Measured (seeds 1..3, worst): walk 165 (220 before the
+// Mean jerk bounds, m/s^3 (see Metrics). Measured (seeds 1..3, worst): walk 171 (220 before the
 // walking step grew to 0.66 m at 1.35 m/s, the stance leg to 0.97 of its length and the swing
-// window to 0.93 of the swing), jog 356, run 679, backward 119, sideways 80, turn in place 34,
-// idle 0; the real CMU 01_01 clip (mostly slow playground moves, not a walk): 166. The swing
+// window to 0.93 of the swing), jog 371, run 430 (679 before the running step grew to 1.25 m
+// at 3.7 m/s with a 0.28 duty factor and the footsteps 5 cm further forward), backward 128,
+// sideways 94, turn in place 34, idle 0; the real CMU 01_01 clip (mostly slow playground moves, not a walk): 166. The swing
 // leg dominates (knees, ankles and toes: a 0.4 s swing over a metre with quintic profiles);
 // jerk grows with the cube of the gait frequency.
 double jerk_bound(Gait gait) { return gait == Gait::kWalk ? 200.0 : gait == Gait::kJog ? 450.0 : 800.0; }
@@ -467,6 +469,128 @@ TEST(CorpusLocomotionTest, CmuReferenceFigures) {
   std::printf("CMU 01_01: slide %.3f mm/frame (%lld pairs), skating %.4f, jerk %.1f m/s^3\n",
               k.slide_mm, static_cast<long long>(k.planted_pairs), k.skating, k.jerk);
   EXPECT_GT(k.jerk, 0.0);
+}
+
+// Regression (the seed-1 corpus blow-up): short standing-to-standing segments of tall
+// characters, where each foot steps once from its start spot to its end spot, had no footstep
+// to fit the pelvis height to (it stayed at 1e9 m). The exact segments of clips 2423, 4069 and
+// 5935 under many styles, and a sweep of short segments at the height extremes: each one is a
+// whole motion (or throws Error, never a broken one).
+TEST(CorpusLocomotionTest, ShortStandingSegmentsOfTallCharactersAreWhole) {
+  struct Segment {
+    LocomotionKind kind;
+    double height_factor, speed_mps, duration_s;
+  };
+  const Segment kCorpusSegments[] = {
+      {LocomotionKind::kBackward, 1.1364033222198486, 0.8461310505867005, 2.682011842727661},
+      {LocomotionKind::kSideways, 1.1352990865707397, 0.4949411153793335, 2.566666666666667},
+      {LocomotionKind::kStraight, 1.145346999168396, 1.2021809667348862, 2.517082929611206},
+      {LocomotionKind::kSideways, 1.145346999168396, 0.5538151264190674, 3.8834714889526367}};
+  int made = 0, thrown = 0, clamped = 0;
+  const auto check = [&](const LocomotionParams& p, uint64_t style_seed) {
+    nn::Rng rng(style_seed);
+    LocomotionResult r;
+    try {
+      r = locomotion_generate(p, rng);
+    } catch (const Error&) {
+      ++thrown;
+      return;
+    }
+    ++made;
+    Scene scene;
+    scene.people.push_back(r.motion);
+    const ClipValidity v = clip_validity(scene);
+    EXPECT_TRUE(v.valid()) << (v.valid() ? "" : v.problems[0]);
+    clamped += r.ik_clamped > 0;  // a stance IK a hair short (the clip is valid): counted
+    const double standing_z = action_standing_pose(r.character, r.start_placement).p_root.z();
+    for (const Pose& pose : r.poses) {
+      ASSERT_TRUE(pose.p_root.allFinite());
+      ASSERT_LT(pose.p_root.z(), standing_z + 0.05);
+    }
+  };
+  for (const Segment& seg : kCorpusSegments)
+    for (uint64_t style_seed = 0; style_seed < 20; ++style_seed) {
+      LocomotionParams p;
+      p.kind = seg.kind;
+      p.height_factor = seg.height_factor;
+      p.speed_mps = seg.speed_mps;
+      p.duration_s = seg.duration_s;
+      p.start_standing = p.end_standing = true;
+      SCOPED_TRACE("corpus segment, style " + std::to_string(style_seed));
+      check(p, style_seed);
+    }
+  EXPECT_EQ(thrown, 0);  // these segments are long enough to start and stop
+  for (LocomotionKind kind : {LocomotionKind::kStraight, LocomotionKind::kCurved,
+                              LocomotionKind::kBackward, LocomotionKind::kSideways,
+                              LocomotionKind::kTurnInPlace})
+    for (double hf : {kMinHeightFactor, 1.0, 1.12, kMaxHeightFactor})
+      for (double duration : {2.5, 2.7, 3.0})
+        for (uint64_t style_seed = 0; style_seed < 4; ++style_seed) {
+          LocomotionParams p;
+          p.kind = kind;
+          p.height_factor = hf;
+          p.duration_s = duration;
+          p.start_standing = p.end_standing = true;
+          SCOPED_TRACE("kind " + std::to_string(static_cast<int>(kind)) + " hf " +
+                       std::to_string(hf) + " " + std::to_string(duration) + " s");
+          check(p, style_seed);
+        }
+  std::printf("short standing segments: %d made (%d with a clamped stance IK), %d thrown\n", made,
+              clamped, thrown);
+}
+
+// Regression (walk_side_by_side skating 0.056..0.067, small characters up to 0.075): the swing
+// toe was still low (below the GMD 5 cm) while it moved fast just after lift-off and just
+// before landing. Walks at the height extremes over the whole sampled speed range and many
+// styles skate far less than the 0.05 limit now.
+TEST(CorpusLocomotionTest, WalksDoNotSkateAtAnyHeight) {
+  double worst = 0.0, worst_jerk = 0.0;
+  for (double hf : {kMinHeightFactor, 0.88, 0.92, 1.0, kMaxHeightFactor})
+    for (double speed : {0.9, 1.0, 1.12, 1.35, 1.55})
+      for (uint64_t seed = 0; seed < 12; ++seed) {
+        nn::Rng rng(seed);
+        LocomotionParams p = locomotion_sample_params(LocomotionKind::kStraight, Gait::kWalk, rng);
+        p.height_factor = hf;
+        p.speed_mps = speed;
+        p.duration_s = 2.0 + 0.5 * static_cast<double>(seed % 6);
+        const LocomotionResult r = locomotion_generate(p, rng);
+        const Metrics k = measure(r.motion, &r.character.skeleton);
+        EXPECT_LE(k.skating, 0.03) << "hf " << hf << " speed " << speed << " seed " << seed;
+        worst = std::max(worst, k.skating);
+        if (hf >= 0.88 && hf <= 1.12 && speed <= 1.55) worst_jerk = std::max(worst_jerk, k.jerk);
+      }
+  EXPECT_LE(worst_jerk, 230.0);
+  std::printf("walks: worst skating %.4f, worst jerk %.1f m/s^3\n", worst, worst_jerk);
+}
+
+// Regression (run jerk just above the 700 m/s^3 corpus limit, clip 104 at 707.6): runs at every
+// sampled speed (0.85..1.15 of 3.7 m/s) and height stay clearly under it, with their joints in
+// range and a flight phase.
+TEST(CorpusLocomotionTest, RunJerkStaysClearlyUnderTheCorpusLimit) {
+  double worst = 0.0;
+  for (LocomotionKind kind : {LocomotionKind::kStraight, LocomotionKind::kCurved})
+    for (double hf : {kMinHeightFactor, 0.88, 1.0, kMaxHeightFactor})
+      for (double speed_scale : {0.85, 1.0, 1.15})
+        for (uint64_t seed = 0; seed < 6; ++seed) {
+          nn::Rng rng(seed + 100);
+          LocomotionParams p = locomotion_sample_params(kind, Gait::kRun, rng);
+          p.height_factor = hf;
+          p.speed_mps = speed_scale * locomotion_default_speed(kind, Gait::kRun);
+          p.duration_s = std::min(p.duration_s, 6.0);
+          const LocomotionResult r = locomotion_generate(p, rng);
+          SCOPED_TRACE("hf " + std::to_string(hf) + " speed " + std::to_string(p.speed_mps));
+          const Metrics k = measure(r.motion, &r.character.skeleton);
+          EXPECT_LE(k.jerk, 600.0);
+          EXPECT_LE(k.skating, 0.05);
+          EXPECT_EQ(r.ik_clamped, 0);
+          for (size_t t = 0; t < r.poses.size(); ++t) {
+            const std::vector<int> v = pose_range_violations(r.poses[t]);
+            EXPECT_TRUE(v.empty()) << "frame " << t << " joint " << (v.empty() ? -1 : v[0]);
+            if (!v.empty()) break;
+          }
+          worst = std::max(worst, k.jerk);
+        }
+  std::printf("runs: worst jerk %.1f m/s^3\n", worst);
 }
 
 }  // namespace

@@ -38,6 +38,19 @@ std::string gait_verbs(Gait gait, int speed) {
   return "{walks}";
 }
 
+// The fastest any joint moves between two frames, m/s.
+double max_joint_speed_mps(const Motion& motion) {
+  double fastest = 0.0;
+  for (int64_t t = 0; t + 1 < motion.num_frames(); ++t)
+    for (int j = 0; j < kNumJoints; ++j)
+      fastest = std::max(fastest, (motion.joint_d(t + 1, j) - motion.joint_d(t, j)).norm());
+  return fastest * motion.fps;
+}
+
+// sequence locomotion segments faster than this (any joint, m/s) are drawn again (the corpus
+// validity limit is 15 m/s)
+constexpr double kMaxSegmentJointSpeed_mps = 14.5;
+
 }  // namespace
 
 uint64_t clip_seed(uint64_t seed, int64_t index) {
@@ -227,6 +240,9 @@ GeneratedClip generate_sequence_clip(nn::Rng& rng, int captions) {
       } catch (const Error&) {
         continue;  // too short to start and stop at this gait: draw again
       }
+      // a short fast run from standing to standing swings its feet fastest: draw again when a
+      // joint would pass the corpus limit of 15 m/s between two frames
+      if (max_joint_speed_mps(result.motion) > kMaxSegmentJointSpeed_mps) continue;
       next = std::move(result.poses);
       seg.verbs = locomotion_caption_template(p);
       seg.entry = {{"name", locomotion_action_name(p)}, {"params", locomotion_params_json(p)}};

@@ -21,6 +21,7 @@ constexpr double kDeg = kPi / 180.0;
 constexpr double kGravity = 9.81;      // m/s^2
 constexpr double kPlanReach = 0.99;    // footsteps are planned within this fraction of leg length
 constexpr double kToeOffReach = 0.93;  // hip-ankle distance at toe-off, fraction of leg length
+constexpr double kMinSwingToe_m = 0.09;  // swing toe peak above the floor, at least
 constexpr double kLandReach = 0.975;  // flat landing within this fraction (slack for late swing)
 constexpr double kMaxPitch = 75 * kDeg;  // foot bone below horizontal, at most
 constexpr double kRollSplit = 0.4;     // stance fraction where landing roll ends and heel-off begins
@@ -29,6 +30,9 @@ constexpr double kFirstLiftOff_s = 0.3;  // start standing: the lead foot leaves
 constexpr double kStopDelay_s = 0.1;   // end standing: the pelvis stops after the last landing
 constexpr double kSettle_s = 0.45;     // ... the weight settles after the last landing
 constexpr double kHold_s = 0.25;       // ... and the standing pose is held to the end
+// sanity bound on any joint's speed (check_motion): this plus 3 times the path speed, m/s (a
+// swing foot moves at up to about twice the body's speed)
+constexpr double kMaxJointSpeed_mps = 12.0;
 
 // integral of s5 over [0, u], u clamped to [0, 1] (0.5 at u = 1)
 double s5_integral(double u) {
@@ -91,7 +95,7 @@ GaitSpec gait_spec(LocomotionKind kind, Gait gait) {
       spec.half_width_m = 0.08;
       spec.plant_back_m = 0.025;
     } else if (gait == Gait::kRun) {
-      spec.duty = 0.32;
+      spec.duty = 0.28;  // with the 1.25 m step (1.05 m before): a lower cadence, lower jerk
       spec.height_frac = 0.91;
       spec.bob_m = 0.07;
       spec.bob_high_mid_stance = false;
@@ -103,7 +107,7 @@ GaitSpec gait_spec(LocomotionKind kind, Gait gait) {
       spec.heel_off_rad = 22 * kDeg;
       spec.dorsi_rad = -15 * kDeg;
       spec.half_width_m = 0.07;
-      spec.plant_back_m = 0.05;
+      spec.plant_back_m = -0.05;  // forward: the hip does not over-extend behind a long stride
     }
   } else if (kind == LocomotionKind::kBackward) {
     spec.duty = 0.62;
@@ -210,10 +214,41 @@ class Synthesizer {
       result.poses.push_back(pose);
     }
     result.motion = motion_from_poses(character_, result.poses, params_.fps);
+    check_motion(result);
     return result;
   }
 
  private:
+  // a last guard against a broken synthesis (a garbage height, a non-finite angle): throws
+  // Error instead of returning a motion whose joints fly apart. Every pose has unit quaternions
+  // and a finite root, the pelvis stays between a deep crouch and a jump off the standing
+  // height, bone lengths are the skeleton's and no joint moves implausibly fast.
+  void check_motion(const LocomotionResult& result) const {
+    const auto bad = [](const std::string& what) { fail("locomotion", "broken motion: " + what); };
+    for (const Pose& pose : result.poses) {
+      if (!pose.p_root.allFinite()) bad("a non-finite pelvis position");
+      if (!(pose.p_root.z() > 0.5 * standing_z_ && pose.p_root.z() < 1.3 * standing_z_))
+        bad("pelvis height " + std::to_string(pose.p_root.z()) + " m (standing " +
+            std::to_string(standing_z_) + " m)");
+      for (const auto& q : pose.q_local)
+        if (!q.coeffs().allFinite() || std::abs(q.norm() - 1.0) > 1e-6)
+          bad("a non-unit joint rotation");
+    }
+    const Motion& m = result.motion;
+    const double max_speed_mps = kMaxJointSpeed_mps + 3.0 * speed_;
+    const double max_step_m = max_speed_mps / params_.fps;
+    for (int64_t t = 0; t < m.num_frames(); ++t)
+      for (int j = 0; j < kNumJoints; ++j) {
+        const Vector3d p = m.joint_d(t, j);
+        if (!p.allFinite()) bad("a non-finite joint position");
+        if (j > 0 && std::abs((p - m.joint_d(t, kParents[j])).norm() -
+                              character_.skeleton.offsets[j].norm()) > 1e-3)
+          bad("a bone changes length");
+        if (t > 0 && (p - m.joint_d(t - 1, j)).norm() > max_step_m)
+          bad("a joint moves faster than " + std::to_string(max_speed_mps) + " m/s");
+      }
+  }
+
   // soft IK for a swing foot: beyond the planning reach the ankle target is drawn towards the hip
   // along a saturating curve, so the knee straightens smoothly instead of snapping (the toe moves
   // with the ankle)
@@ -486,11 +521,12 @@ class Synthesizer {
             p_toe.z() + l * std::sin(pitch)};
   }
 
-  // the planned footstep position (no pitch plan) of stance k of foot s
-  Footstep plant(int s, int64_t k) const {
+  // the planned footstep position (no pitch plan) of stance k of foot s; on_path: where a
+  // footstep of the gait would be even on a standing spot (for fitting the pelvis height)
+  Footstep plant(int s, int64_t k, bool on_path = false) const {
     const double side = s == 0 ? 1.0 : -1.0;
     Footstep step;
-    if (start_spot(s, k) || end_spot(s, k) || (!stepping() && transitions())) {
+    if (!on_path && (start_spot(s, k) || end_spot(s, k) || (!stepping() && transitions()))) {
       // the standing spot at the start or end placement
       const Placement pl = end_spot(s, k) ? end_placement() : start_placement();
       step.yaw = pl.heading_rad;
@@ -544,11 +580,15 @@ class Synthesizer {
     constexpr double kLiftDelay = 0.035;  // the toe rises before it moves forward
     constexpr double kArrive = 0.965;    // ... and is over its footstep before it comes down
     const double w = s5((u - kLiftDelay) / (kArrive - kLiftDelay));
-    const double rise = s5(u / 0.3) * s5((1.0 - u) / 0.45);
+    // the toe is up within the first quarter of the swing and comes down over the last 35 %
+    // (the horizontal move is slow while the toe is low: no skating as it lifts off and lands),
+    // and its peak is at least kMinSwingToe_m above the floor (small characters too)
+    const double rise = s5(u / 0.25) * s5((1.0 - u) / 0.35);
     Footstep toe;
     toe.p_toe_W = prev.p_toe_W + w * (next.p_toe_W - prev.p_toe_W);
-    toe.p_toe_W.z() = character_.toe_height_m +
-                      clearance * style_.clearance * params_.height_factor * rise;
+    const double lift = std::max(clearance * style_.clearance * params_.height_factor,
+                                 kMinSwingToe_m - character_.toe_height_m);
+    toe.p_toe_W.z() = character_.toe_height_m + lift * rise;
     toe.yaw = prev.yaw + s5(u) * wrap_angle(next.yaw - prev.yaw);
     return toe;
   }
@@ -607,6 +647,7 @@ class Synthesizer {
       return ankle_z + std::sqrt(std::max(r * r - horizontal * horizontal, 0.0));
     };
     const int64_t k_end = static_cast<int64_t>(std::ceil(duration_ / stride_s_)) + 2;
+    constexpr double kNoFit_m = 1e8;  // z_ref before any footstep constrains it
     double z_ref = 1e9;
     if (!stepping() && transitions()) {  // standing with sway and breathing
       pelvis_z_ref_ = standing_z_;
@@ -631,6 +672,19 @@ class Synthesizer {
         hip_to_flat_ankle(s, plant(s, k), t, h, rel);
         z_ref = std::min(z_ref, allowed(h, mid_reach) - rel);
       }
+    if (z_ref > kNoFit_m) {
+      // no footstep between the standing spots (a short clip: each foot steps once, from its
+      // start spot straight to its end spot): the height the gait would have with its
+      // footsteps on the path
+      for (int s = 0; s < 2; ++s)
+        for (int64_t k = -2; k <= k_end; ++k) {
+          const double t = phase_time(s, static_cast<double>(k) + 0.5 * duty(s, k));
+          double h = 0.0, rel = 0.0;
+          hip_to_flat_ankle(s, plant(s, k, /*on_path=*/true), t, h, rel);
+          z_ref = std::min(z_ref, allowed(h, mid_reach) - rel);
+        }
+    }
+    if (!(z_ref < kNoFit_m)) fail("locomotion", "no footstep to fit the pelvis height to");
     pelvis_z_ref_ = z_ref;
     double bob = spec_.bob_m * style_.bob;
     double bob_cap = 1e9;
@@ -821,7 +875,7 @@ double locomotion_default_step_length(LocomotionKind kind, Gait gait, double spe
     case LocomotionKind::kTurnInPlace: case LocomotionKind::kIdle: return 0.0;
     default:
       if (gait == Gait::kJog) base_m = 0.8, base_speed = 2.5;
-      if (gait == Gait::kRun) base_m = 1.05, base_speed = 3.7;
+      if (gait == Gait::kRun) base_m = 1.25, base_speed = 3.7;
   }
   // cadence and step length both grow with speed
   return base_m * std::sqrt(std::max(speed_mps, 0.1) / base_speed);

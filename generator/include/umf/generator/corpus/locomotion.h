@@ -123,7 +123,10 @@ GaitStyle gait_style_sample(nn::Rng& rng);
 // direction, duration 2..10 s, height factor, heading and start position.
 LocomotionParams locomotion_sample_params(LocomotionKind kind, Gait gait, nn::Rng& rng);
 
-// The motion for params with a given style. Throws Error on invalid params.
+// The motion for params with a given style. Throws Error on invalid params, and on a broken
+// synthesis (a non-finite or non-unit pose, a pelvis far off the standing height, a bone that
+// changes length or a joint faster than 12 m/s plus 3 times the path speed) instead of
+// returning it; callers that draw params at random draw again.
 LocomotionResult locomotion_synthesize(const LocomotionParams& params, const GaitStyle& style);
 
 // The motion for params with a style drawn from rng (same rng state -> identical motion).
