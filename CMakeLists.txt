@@ -35,10 +35,12 @@ find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(mujoco REQUIRED)  # Debian's libmujoco-dev 2.2.2: target mujoco::mujoco
 
 add_subdirectory(motion)
 add_subdirectory(generator)
 add_subdirectory(bench)
+add_subdirectory(retarget)
 add_subdirectory(cli)
 
 include(CTest)

@@ -33,6 +33,7 @@ void register_all(Registry& registry) {
   register_corpus(registry);
   register_bench(registry);
   register_vocab(registry);
+  register_humanoid(registry);
 }
 
 void register_help(Registry& registry) {

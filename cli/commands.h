@@ -45,5 +45,6 @@ void register_export(Registry& registry);
 void register_bench(Registry& registry);
 void register_corpus(Registry& registry);
 void register_vocab(Registry& registry);
+void register_humanoid(Registry& registry);
 
 }  // namespace umf::cli

@@ -10,7 +10,9 @@
 #include <set>
 
 #include "test_paths.h"
+#include "umf/generator/corpus/build.h"
 #include "umf/generator/corpus/captions.h"
+#include "umf/generator/corpus/validity.h"
 #include "umf/generator/text/vocab.h"
 #include "umf/motion/error.h"
 #include "umf/motion/metrics.h"
@@ -172,6 +174,23 @@ TEST(CorpusInteractionsTest, TravelTogetherDoesNotSkate) {
       }
     }
   std::printf("travel together: worst skating %.4f\n", worst);
+}
+
+// Regression: clip 17151 of the seed-1 corpus, a hug, brought the torsos 0.0178 m close (limit
+// 0.02 with the arms left out); 4 of 400 hugs did. The pelvises now stay 0.41..0.45 m apart.
+TEST(CorpusInteractionsTest, HugKeepsTheTorsosApart) {
+  const GeneratedClip reported = corpus_generate_clip(1, 17151);
+  ASSERT_EQ(reported.scene.source["interaction"], "hug");
+  EXPECT_TRUE(clip_validity(reported.scene).valid());
+  double worst = 1.0;
+  for (int64_t i = 0; i < 60; ++i) {
+    nn::Rng rng(clip_seed(77, i));
+    const ClipValidity v = clip_validity(generate_interaction_clip(rng, "hug", 1).scene);
+    EXPECT_TRUE(v.contact);
+    EXPECT_GE(v.min_clearance_m, 0.02) << i;
+    worst = std::min(worst, v.min_clearance_m);
+  }
+  std::printf("hug: worst clearance %.4f m\n", worst);
 }
 
 }  // namespace

@@ -599,7 +599,7 @@ InteractionResult hug(nn::Rng& rng, int captions) {
   const double tempo = uni(rng, 0.8, 1.15), hold_s = uni(rng, 0.8, 2.2);
   const double sway = uni(rng, 0.0, 1.0);           // side-to-side rocking
   const double step_a = uni(rng, 0.18, 0.28) * a.hf(), step_b = uni(rng, 0.18, 0.28) * b.hf();
-  const double close = uni(rng, 0.38, 0.42);        // pelvis to pelvis in the hug
+  const double close = uni(rng, 0.41, 0.45);        // pelvis to pelvis in the hug
   const double lateral = uni(rng, 0.13, 0.16);      // heads pass beside each other
   // the partner stands offset to side o of the initiator (0 left, 1 right); the thighs on side o
   // of both are then in line, so side o leads the steps (its knee swings while still apart) and

@@ -1,0 +1,79 @@
+// The umf MuJoCo humanoid: an MJCF model built for one umf skeleton.
+//
+// Body tree: one body per SMPL joint (22, umf order, named after the joint, kJointNames), the
+// pelvis with a free joint ("root"), every other joint with three hinges (hinges.h: names,
+// order, limits). Each body carries the geometry of the bone(s) below it (retarget/README.md has
+// the table): spheres for the pelvis and head, capsules for the trunk and limbs with the radii
+// of the SMPL humanoid (metrics.h kBodyCapsules), boxes for the hands, feet and toes, all
+// scaled with the skeleton. A site at each joint carries the joint's name. One position actuator
+// per hinge (named like the hinge; ctrl = target angle, rad), gains and densities from the
+// template folder (models/humanoid: humanoid.json, defaults.xml, assets.xml).
+//
+// Frames and units: world frame W (Z-up, X forward, Y left), metres, radians, kg. Every body
+// frame is aligned with W at the rest pose qpos0 (all hinges 0, root quaternion identity), where
+// the joints are exactly at the skeleton's rest positions (fk with identity rotations) lifted by
+// pelvis_height_m, so that the lowest point of the geometry (the soles) touches z = 0.
+//
+// Names: every name (bodies, joints, geoms, sites, actuators, materials, the default class) is
+// "<prefix><name>", so humanoids with different prefixes ("p0_", "p1_", ...) can share one model
+// (compose them from Humanoid::parts; MuJoCo 2.2.2 has no <attach>).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <filesystem>
+#include <string>
+
+#include "umf/motion/kinematics.h"
+#include "umf/motion/skeleton.h"
+
+namespace umf {
+
+inline constexpr double kMinHeight_m = 0.5;   // accepted statures
+inline constexpr double kMaxHeight_m = 2.5;
+inline constexpr double kMinBone_m = 0.001;   // shortest accepted bone (every bone but the root)
+
+struct HumanoidOptions {
+  double height_m = 0.0;  // stature to scale to (see Humanoid::stature_m), metres; 0: keep the
+                          // skeleton's size. Must lie in [0.5, 2.5] m either way.
+  std::string prefix;     // prefixed to every name; letters, digits, '_' (at most 32)
+  bool floor = false;     // add a ground plane at z = 0 and a light (a standalone scene); they are
+                          // named "floor" and "light" (no prefix: they belong to the scene)
+  std::string model_name = "umf_humanoid";  // <mujoco model="...">
+};
+
+// The MJCF pieces of one humanoid, for composing scenes of several (each piece goes inside the
+// element named; the complete document is Humanoid::mjcf).
+struct HumanoidXml {
+  std::string defaults;   // <default class="<prefix>humanoid"> ... (inside <default>)
+  std::string assets;     // materials (inside <asset>)
+  std::string body;       // the pelvis body and everything below it (inside <worldbody>)
+  std::string contact;    // <exclude> pairs of own bodies that touch at rest (inside <contact>)
+  std::string actuators;  // 63 <position> actuators (inside <actuator>)
+};
+
+struct Humanoid {
+  Skeleton skeleton;        // the skeleton the model was built for, after scaling (W, metres)
+  double scale = 1.0;       // geometry scale: 1 for the HumanML3D rest skeleton at scale 1
+  double stature_m = 0.0;   // sole to the top of the head with the head bone turned upright:
+                            // neck height at rest + |head bone| + head radius, metres
+  double pelvis_height_m = 0.0;  // pelvis z at qpos0 (root_z of qpos0), metres
+  std::array<Eigen::Vector3d, kNumJoints> p_rest_W;  // joint (site) positions at qpos0, metres
+  HumanoidXml parts;
+  std::string mjcf;         // the complete MJCF document (compiler angle="radian")
+};
+
+// Builds the humanoid of a skeleton (offsets in W, e.g. skeleton_fit(motion) or
+// humanml3d_skeleton(true)). With options.height_m > 0 the skeleton is scaled uniformly so that
+// stature_m equals it. Reads humanoid.json, defaults.xml and assets.xml from template_dir.
+// Throws Error naming the input for: a height outside [0.5, 2.5] m (given, or of the skeleton
+// itself when none is given), a bone shorter than 1 mm, non-finite offsets, a bad prefix, and a
+// missing or malformed template.
+Humanoid humanoid_build(const Skeleton& skeleton, const HumanoidOptions& options,
+                        const std::filesystem::path& template_dir);
+
+// humanoid_build(...).mjcf.
+std::string humanoid_mjcf(const Skeleton& skeleton, const HumanoidOptions& options,
+                          const std::filesystem::path& template_dir);
+
+}  // namespace umf
