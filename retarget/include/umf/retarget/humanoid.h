@@ -1,6 +1,7 @@
 // The umf MuJoCo humanoid: an MJCF model built for one umf skeleton.
 //
-// Body tree: one body per SMPL joint (22, umf order, named after the joint, kJointNames), the
+// Body tree: one body per SMPL joint (22, named after the joint, kJointNames; MuJoCo numbers
+// them depth first: humanoid_body_order() in hinges.h), the
 // pelvis with a free joint ("root"), every other joint with three hinges (hinges.h: names,
 // order, limits). Each body carries the geometry of the bone(s) below it (retarget/README.md has
 // the table): spheres for the pelvis and head, capsules for the trunk and limbs with the radii
