@@ -93,6 +93,7 @@ const std::vector<Benchmark>& benchmarks() {
       {"scene_io", "write and read an 8-person scene of the CMU clip", bench_scene_io},
       engine_benchmark(),
       corpus_benchmark(),
+      retarget_benchmark(),
   };
   return all;
 }

@@ -34,6 +34,7 @@ void register_all(Registry& registry) {
   register_bench(registry);
   register_vocab(registry);
   register_humanoid(registry);
+  register_retarget(registry);
 }
 
 void register_help(Registry& registry) {

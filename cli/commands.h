@@ -46,5 +46,6 @@ void register_bench(Registry& registry);
 void register_corpus(Registry& registry);
 void register_vocab(Registry& registry);
 void register_humanoid(Registry& registry);
+void register_retarget(Registry& registry);
 
 }  // namespace umf::cli

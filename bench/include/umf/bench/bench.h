@@ -28,6 +28,9 @@ const Benchmark& engine_benchmark();
 // The corpus-building benchmark (corpus_bench.cpp).
 const Benchmark& corpus_benchmark();
 
+// The retargeting (inverse kinematics) benchmark (retarget_bench.cpp).
+const Benchmark& retarget_benchmark();
+
 // Every registered benchmark, in a fixed order.
 const std::vector<Benchmark>& benchmarks();
 
