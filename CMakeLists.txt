@@ -41,6 +41,7 @@ add_subdirectory(motion)
 add_subdirectory(generator)
 add_subdirectory(bench)
 add_subdirectory(retarget)
+add_subdirectory(sim)
 add_subdirectory(cli)
 
 include(CTest)
