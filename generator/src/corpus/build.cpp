@@ -4,13 +4,11 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <exception>
 #include <mutex>
-#include <thread>
 
+#include "parallel.h"
 #include "umf/generator/corpus/groups.h"
 #include "umf/generator/corpus/interactions.h"
 #include "umf/generator/data/corpus_io.h"
@@ -104,48 +102,29 @@ CorpusBuildReport corpus_build(const CorpusBuildOptions& options) {
   if (options.out.empty()) throw Error("corpus build: no output folder");
   check_out_folder(options.out);
   const auto start = std::chrono::steady_clock::now();
-  const int threads = std::max<int>(
-      1, std::min<int64_t>(options.threads > 0 ? options.threads
-                                               : std::max(1u, std::thread::hardware_concurrency()),
-                           options.clips));
-
   const fs::path temp = temp_sibling(options.out);
   fs::create_directories(fs::path(temp).parent_path());
   fs::remove_all(temp);
   fs::create_directories(temp / "motions");
   fs::create_directories(temp / "texts");
 
-  std::atomic<int64_t> next{0};
-  std::atomic<bool> failed{false};
   std::mutex mutex;  // guards the fields below and the progress callback
-  std::exception_ptr error;
   int64_t done = 0, frames = 0;
   double motion_seconds = 0.0;
-  auto work = [&] {
-    try {
-      for (int64_t i = next++; i < options.clips && !failed; i = next++) {
-        const GeneratedClip clip =
-            corpus_generate_clip(options.seed, i, options.min_people, options.max_people);
-        data::corpus_write_clip(temp, corpus_clip_id(i), clip.scene, clip.actions);
-        std::lock_guard<std::mutex> lock(mutex);
-        ++done;
-        frames += clip.scene.num_people() * clip.scene.people.front().num_frames();
-        motion_seconds += clip.scene.people.front().duration_s();
-        if (options.progress) options.progress(done, options.clips);
-      }
-    } catch (...) {
+  try {
+    parallel_for(options.clips, options.threads, [&](int64_t i) {
+      const GeneratedClip clip =
+          corpus_generate_clip(options.seed, i, options.min_people, options.max_people);
+      data::corpus_write_clip(temp, corpus_clip_id(i), clip.scene, clip.actions);
       std::lock_guard<std::mutex> lock(mutex);
-      if (!error) error = std::current_exception();
-      failed = true;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& thread : pool) thread.join();
-  if (error) {
+      ++done;
+      frames += clip.scene.num_people() * clip.scene.people.front().num_frames();
+      motion_seconds += clip.scene.people.front().duration_s();
+      if (options.progress) options.progress(done, options.clips);
+    });
+  } catch (...) {
     fs::remove_all(temp);
-    std::rethrow_exception(error);
+    throw;
   }
 
   CorpusBuildReport report;

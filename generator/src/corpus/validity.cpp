@@ -4,13 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <atomic>
-#include <exception>
 #include <limits>
 #include <mutex>
 #include <set>
-#include <thread>
 
+#include "parallel.h"
 #include "umf/generator/data/dataset.h"
 #include "umf/motion/error.h"
 
@@ -170,44 +168,27 @@ CorpusCheck corpus_check(const std::filesystem::path& root, const ValidityLimits
   CorpusCheck check;
   check.worst.min_z_m = check.worst.min_clearance_m = std::numeric_limits<double>::infinity();
   std::vector<std::string> problems;
-  std::atomic<size_t> next{0};
-  std::mutex mutex;
-  std::exception_ptr error;
-  std::atomic<bool> failed{false};
+  std::mutex mutex;  // guards check, problems, done and the progress callback
   int64_t done = 0;
-  auto work = [&] {
-    try {
-      for (size_t k = next++; k < clips.size() && !failed; k = next++) {
-        const data::DatasetIndex& index = *clips[k].first;
-        const size_t i = clips[k].second;
-        const Scene scene = data::dataset_clip(index, i);
-        const bool procedural = scene.source.value("kind", std::string()) == "umf-corpus";
-        const ClipValidity v = procedural ? clip_validity(scene, limits) : ClipValidity{};
-        std::lock_guard<std::mutex> lock(mutex);
-        if (procedural) {
-          ++check.clips;
-          fold_worst(check.worst, v);
-          if (!v.valid()) ++check.invalid_clips;
-          for (const std::string& problem : v.problems)
-            problems.push_back(index.ids[i] + ": " + problem);
-        } else {
-          ++check.real_clips;
-        }
-        ++done;
-        if (progress) progress(done, static_cast<int64_t>(clips.size()));
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(mutex);
-      if (!error) error = std::current_exception();
-      failed = true;
+  parallel_for(static_cast<int64_t>(clips.size()), threads, [&](int64_t k) {
+    const data::DatasetIndex& index = *clips[k].first;
+    const size_t i = clips[k].second;
+    const Scene scene = data::dataset_clip(index, i);
+    const bool procedural = scene.source.value("kind", std::string()) == "umf-corpus";
+    const ClipValidity v = procedural ? clip_validity(scene, limits) : ClipValidity{};
+    std::lock_guard<std::mutex> lock(mutex);
+    if (procedural) {
+      ++check.clips;
+      fold_worst(check.worst, v);
+      if (!v.valid()) ++check.invalid_clips;
+      for (const std::string& problem : v.problems)
+        problems.push_back(index.ids[i] + ": " + problem);
+    } else {
+      ++check.real_clips;
     }
-  };
-  const int n = std::max(1, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < n; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& thread : pool) thread.join();
-  if (error) std::rethrow_exception(error);
+    ++done;
+    if (progress) progress(done, static_cast<int64_t>(clips.size()));
+  });
   std::sort(problems.begin(), problems.end());  // the same report whatever the thread timing
   if (problems.size() > kMaxReportedProblems) problems.resize(kMaxReportedProblems);
   check.problems = std::move(problems);
