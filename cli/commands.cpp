@@ -35,6 +35,7 @@ void register_all(Registry& registry) {
   register_vocab(registry);
   register_humanoid(registry);
   register_retarget(registry);
+  register_render(registry);
 }
 
 void register_help(Registry& registry) {

@@ -47,5 +47,6 @@ void register_corpus(Registry& registry);
 void register_vocab(Registry& registry);
 void register_humanoid(Registry& registry);
 void register_retarget(Registry& registry);
+void register_render(Registry& registry);
 
 }  // namespace umf::cli

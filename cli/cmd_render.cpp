@@ -1,0 +1,271 @@
+// `umf render SCENE.npz --out VIDEO.mp4 | --png STILL.png`: headless video and stills of a scene
+// (sim/include/umf/sim/render.h). A scene written by `umf retarget` (qpos and the humanoids in
+// meta.json) shows each person's MuJoCo humanoid in the scene file's arena; any other scene, or
+// --skeleton, shows the joints as spheres and capsules. Each person's humanoid is rebuilt from
+// their joints the way retarget_motion built it and must equal the stored MJCF (the qpos were
+// solved on exactly that model); where it does not (a scene retargeted by another version), the
+// scene is retargeted again here, with a warning.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <optional>
+
+#include "cli_util.h"
+#include "commands.h"
+#include "umf/motion/error.h"
+#include "umf/motion/io.h"
+#include "umf/motion/kinematics.h"
+#include "umf/motion/scene_io.h"
+#include "umf/retarget/hinges.h"
+#include "umf/retarget/humanoid.h"
+#include "umf/retarget/ik.h"
+#include "umf/sim/render.h"
+
+namespace umf::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RenderCommandOptions {
+  std::string in;
+  std::string out;         // video; "" for none
+  std::string png;         // still; "" for none
+  int64_t frame = 0;       // the still's frame
+  int64_t max_frames = 0;  // render only the first frames; 0: all
+  int width = 640, height = 480;
+  std::string camera = "follow";
+  std::string scene_file;  // "": the bundled scenes/flat.xml
+  bool skeleton = false;
+  double fps = 0.0;  // video frame rate; 0: the scene's
+  int samples = 0;   // anti-aliasing samples per pixel
+  bool no_shadows = false;
+  bool quiet = false;
+  // --physics (issue 6, the physics stage) goes here: simulated instead of retargeted qpos.
+};
+
+// A scene file bundled under scenes/ (e.g. "flat.xml"), looked for like bundled_model_path:
+// $UMF_SCENES_DIR/<name> when set (and only there), <umf binary's folder>/../scenes/<name>,
+// then <source checkout of this file>/scenes/<name>.
+fs::path bundled_scene_path(const std::string& name) {
+  if (const char* env = std::getenv("UMF_SCENES_DIR"); env != nullptr && *env != '\0') {
+    const fs::path p = fs::path(env) / name;
+    if (!fs::is_regular_file(p)) fail(p.string(), "not found (UMF_SCENES_DIR is set)");
+    return p;
+  }
+  std::vector<fs::path> candidates;
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  if (!error) candidates.push_back(exe.parent_path().parent_path() / "scenes" / name);
+  const fs::path this_file(__FILE__);  // <checkout>/cli/cmd_render.cpp
+  if (this_file.is_absolute())
+    candidates.push_back(this_file.parent_path().parent_path() / "scenes" / name);
+  std::string tried;
+  for (const fs::path& p : candidates) {
+    if (fs::is_regular_file(p)) return p;
+    tried += (tried.empty() ? "" : ", ") + p.lexically_normal().string();
+  }
+  fail(name, "bundled scene file not found (looked in " + tried + "); set UMF_SCENES_DIR");
+}
+
+std::string person_prefix(int i) {  // "p<i>_" (appending: GCC 12 warns falsely on "p" + ...)
+  std::string p = "p";
+  p += std::to_string(i);
+  p += '_';
+  return p;
+}
+
+fs::path humanoid_templates() { return bundled_model_path("humanoid/humanoid.json").parent_path(); }
+
+// Every person's humanoid as retarget_motion builds it (skeleton_fit of the joints, prefix
+// "p<i>_", model "umf_humanoid_p<i>_"); empty unless each equals the MJCF stored beside qpos.
+std::vector<Humanoid> stored_humanoids(const Scene& scene) {
+  const nlohmann::json stored = scene.extra_meta.value("humanoids", nlohmann::json());
+  if (!stored.is_array() || static_cast<int>(stored.size()) != scene.num_people()) return {};
+  std::vector<Humanoid> humanoids;
+  for (int i = 0; i < scene.num_people(); ++i) {
+    HumanoidOptions ho;
+    ho.prefix = person_prefix(i);
+    ho.model_name = "umf_humanoid_" + ho.prefix;
+    humanoids.push_back(humanoid_build(skeleton_fit(scene.people[i]), ho, humanoid_templates()));
+    if (!stored[i].is_string() || stored[i].get<std::string>() != humanoids.back().mjcf) return {};
+  }
+  return humanoids;
+}
+
+// Per person, the first `frames` frames of qpos (N, T, 70) as doubles.
+std::vector<std::vector<double>> person_qpos(const Scene& scene, int64_t frames,
+                                             const std::string& where) {
+  const NpyArray& q = scene.extra_arrays.at("qpos");
+  const int64_t N = scene.num_people(), T = scene.num_frames();
+  if (q.shape != std::vector<int64_t>{N, T, kHumanoidNq})
+    fail(where + ":qpos.npy",
+         "shape is not (N, T, 70) = (" + std::to_string(N) + ", " + std::to_string(T) + ", 70)");
+  std::vector<std::vector<double>> out(N);
+  for (int64_t i = 0; i < N; ++i) {
+    const auto begin = q.data.begin() + i * T * kHumanoidNq;
+    out[i].assign(begin, begin + frames * kHumanoidNq);
+  }
+  return out;
+}
+
+// The humanoids in the arena, or the bare arena for skeletons; owns what the clip points to.
+struct LoadedClip {
+  std::optional<SimScene> sim;
+  MjModelPtr arena;
+  RenderClip clip;
+};
+
+std::unique_ptr<LoadedClip> load_clip(const Scene& scene, const RenderCommandOptions& o,
+                                      int64_t frames) {
+  const fs::path scene_file =
+      o.scene_file.empty() ? bundled_scene_path("flat.xml") : fs::path(o.scene_file);
+  auto loaded = std::make_unique<LoadedClip>();
+  const bool bodies = !o.skeleton && scene.extra_arrays.count("qpos") > 0;
+  if (bodies) {
+    std::vector<Humanoid> humanoids = stored_humanoids(scene);
+    std::vector<std::vector<double>> qpos;
+    if (!humanoids.empty()) {
+      qpos = person_qpos(scene, frames, o.in);
+    } else {
+      // qpos solved on other humanoids than this version builds (an older umf retarget): the
+      // angles would not fit these bodies, so solve them again
+      std::fprintf(stderr,
+                   "warning: %s: the stored humanoids differ from those rebuilt from the "
+                   "joints; retargeting again\n",
+                   o.in.c_str());
+      for (RetargetResult& r : retarget_scene(scene, {}, humanoid_templates(), o.in)) {
+        humanoids.push_back(std::move(r.humanoid));
+        r.qpos.resize(frames * kHumanoidNq);
+        qpos.push_back(std::move(r.qpos));
+      }
+    }
+    loaded->sim = build_sim_scene(humanoids, scene_file);
+    loaded->clip = render_clip_bodies(*loaded->sim, std::move(qpos), scene.fps());
+    return loaded;
+  }
+  loaded->arena = mj_load_xml_text(read_file_text(scene_file), scene_file.string());
+  std::vector<Motion> people;
+  for (const Motion& m : scene.people) people.push_back(motion_crop(m, 0, frames));
+  loaded->clip = render_clip_skeletons(*loaded->arena, std::move(people));
+  return loaded;
+}
+
+// A progress bar on stderr: redrawn in place on a terminal, a line per 25 % otherwise.
+class FrameProgress {
+ public:
+  explicit FrameProgress(bool quiet) : quiet_(quiet), tty_(::isatty(2) == 1) {}
+  ~FrameProgress() {
+    if (open_line_) std::fputc('\n', stderr);  // an error message follows on its own line
+  }
+  FrameProgress(const FrameProgress&) = delete;
+  FrameProgress& operator=(const FrameProgress&) = delete;
+  void update(int64_t done, int64_t total) {
+    if (quiet_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(now - start_).count();
+    const int percent = static_cast<int>(100 * done / total);
+    if (tty_) {
+      if (done != total && now - last_ < std::chrono::milliseconds(100)) return;
+      last_ = now;
+      const int filled = static_cast<int>(30 * done / total);
+      std::fprintf(stderr, "\r[%.*s%*s] %3d%% %lld/%lld frames, %.1f frames/s ", filled,
+                   "##############################", 30 - filled, "", percent,
+                   static_cast<long long>(done), static_cast<long long>(total),
+                   done / std::max(seconds, 1e-9));
+      open_line_ = done != total;
+      if (done == total) std::fputc('\n', stderr);
+    } else if (percent / 25 > last_quarter_ || done == total) {
+      last_quarter_ = percent / 25;
+      std::fprintf(stderr, "%3d%% %lld/%lld frames, %.0f s\n", percent,
+                   static_cast<long long>(done), static_cast<long long>(total), seconds);
+    }
+  }
+
+ private:
+  bool quiet_, tty_;
+  bool open_line_ = false;  // a bar drawn without its final newline
+  int last_quarter_ = 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_{};
+};
+
+int run_render(const RenderCommandOptions& o) {
+  if (o.out.empty() && o.png.empty()) {
+    std::fprintf(stderr, "render: give --out VIDEO.mp4 and/or --png STILL.png\n");
+    return kExitUsage;
+  }
+  const Scene scene = scene_read(o.in);
+  const int64_t frames =
+      o.max_frames > 0 ? std::min(o.max_frames, scene.num_frames()) : scene.num_frames();
+  if (!o.png.empty() && o.frame >= frames)
+    fail("--frame " + std::to_string(o.frame), "out of range (" + o.in + " has " +
+                                                   std::to_string(frames) + " frames: 0 to " +
+                                                   std::to_string(frames - 1) + ")");
+  const std::unique_ptr<LoadedClip> loaded = load_clip(scene, o, frames);
+  RenderOptions options;
+  options.width = o.width;
+  options.height = o.height;
+  options.camera = render_camera_parse(o.camera);
+  options.video_fps = o.fps;
+  options.multisamples = o.samples;
+  options.shadows = !o.no_shadows;
+  const char* what = loaded->clip.qpos.empty() ? "skeletons" : "humanoids";
+  if (!o.png.empty()) {
+    make_parent_dirs(o.png);
+    render_png(loaded->clip, options, o.frame, o.png);
+    std::printf("wrote %s: frame %lld of %s, %s, %d x %d\n", o.png.c_str(),
+                static_cast<long long>(o.frame), o.in.c_str(), what, o.width, o.height);
+  }
+  if (!o.out.empty()) {
+    make_parent_dirs(o.out);
+    FrameProgress bar(o.quiet);
+    render_video(loaded->clip, options, o.out,
+                 [&bar](int64_t done, int64_t total) { bar.update(done, total); });
+    std::printf("wrote %s: %lld frames of %s, %s, %d x %d at %g fps\n", o.out.c_str(),
+                static_cast<long long>(frames), o.in.c_str(), what, o.width, o.height,
+                o.fps > 0.0 ? o.fps : scene.fps());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_render(Registry& registry) {
+  auto o = std::make_shared<RenderCommandOptions>();
+  CLI::App* cmd = registry.add(registry.app(), "render",
+                               "Render a scene headless to a video (ffmpeg) and/or a PNG still",
+                               [o] { return run_render(*o); });
+  cmd->add_option("scene", o->in, "Scene file (.npz); retargeted scenes show the humanoids")
+      ->required();
+  cmd->add_option("--out", o->out, "Video file to write (.mp4: H.264)");
+  CLI::Option* png = cmd->add_option("--png", o->png, "PNG still to write (of --frame)");
+  cmd->add_option("--frame", o->frame, "Frame of the still (default 0)")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(png);
+  cmd->add_option("--frames", o->max_frames, "Render only the first N frames")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--width", o->width, "Image width in pixels (default 640; even for video)")
+      ->check(CLI::Range(kMinRenderSize, kMaxRenderSize));
+  cmd->add_option("--height", o->height, "Image height in pixels (default 480; even for video)")
+      ->check(CLI::Range(kMinRenderSize, kMaxRenderSize));
+  cmd->add_option("--camera", o->camera,
+                  "follow (default: a free camera following the persons) or fixed (the scene "
+                  "file's camera 'overview')")
+      ->check(CLI::IsMember({"follow", "fixed"}));
+  cmd->add_option("--scene-file", o->scene_file,
+                  "MuJoCo arena (default the bundled scenes/flat.xml)")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--skeleton", o->skeleton, "Draw the joints even when the scene has humanoids");
+  cmd->add_option("--fps", o->fps, "Video frame rate (default the scene's; nearest frames)")
+      ->check(CLI::Range(1.0, 240.0));
+  cmd->add_option("--samples", o->samples,
+                  "Anti-aliasing samples per pixel (default 0; 2 or 4 look smoother and render "
+                  "2-3x slower on the CPU)")
+      ->check(CLI::Range(0, 16));
+  cmd->add_flag("--no-shadows", o->no_shadows, "No shadows (about 2.5x faster on the CPU)");
+  cmd->add_flag("--quiet", o->quiet, "No progress bar");
+}
+
+}  // namespace umf::cli
