@@ -26,6 +26,13 @@
 #include "umf/motion/io.h"
 
 namespace umf {
+
+std::string npy_shape_text(const std::vector<int64_t>& shape) {
+  std::string s = "(";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + (shape.size() == 1 ? ",)" : ")");  // Python's repr: (3,) is a tuple, (3) is not
+}
+
 namespace {
 
 constexpr std::string_view kMagic = "\x93NUMPY";
@@ -51,12 +58,6 @@ void append_le(std::vector<uint8_t>& out, uint64_t v, int n) {
 }
 
 // ---- shape helpers ----
-
-std::string shape_text(const std::vector<int64_t>& shape) {
-  std::string s = "(";
-  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
-  return s + (shape.size() == 1 ? ",)" : ")");  // Python's repr: (3,) is a tuple, (3) is not
-}
 
 // prod(shape), or nothing when it exceeds kMaxElements (or any dimension is negative).
 std::optional<int64_t> checked_size(const std::vector<int64_t>& shape) {
@@ -240,7 +241,7 @@ std::vector<int64_t> parse_shape(const PyValue& v, const std::string& name) {
   }
   for (int64_t d : shape)
     if (d < 0)
-      fail(name, "negative dimension " + std::to_string(d) + " in shape " + shape_text(shape));
+      fail(name, "negative dimension " + std::to_string(d) + " in shape " + npy_shape_text(shape));
   return shape;
 }
 
@@ -258,7 +259,7 @@ Header parse_header(std::string_view text, const std::string& name) {
   h.shape = parse_shape(dict.at("shape"), name);
   const std::optional<int64_t> size = checked_size(h.shape);
   if (!size)
-    fail(name, "shape " + shape_text(h.shape) + " has more than " + std::to_string(kMaxElements) +
+    fail(name, "shape " + npy_shape_text(h.shape) + " has more than " + std::to_string(kMaxElements) +
                    " elements");
   h.size = *size;
   return h;
@@ -290,7 +291,7 @@ void decode_data(std::span<const uint8_t> data, const Header& h, const std::stri
                  bool allow_non_finite, NpyArray& array) {
   const uint64_t expected = static_cast<uint64_t>(h.size) * item_size(h.dtype);
   if (data.size() < expected)
-    fail(name, "data truncated: shape " + shape_text(h.shape) + " " + dtype_text(h.dtype) +
+    fail(name, "data truncated: shape " + npy_shape_text(h.shape) + " " + dtype_text(h.dtype) +
                    " needs " + std::to_string(expected) + " bytes, got " +
                    std::to_string(data.size()));
   if (data.size() > expected)
@@ -310,7 +311,7 @@ void decode_data(std::span<const uint8_t> data, const Header& h, const std::stri
 // The header dict exactly as np.save writes it (keys sorted, repr values, trailing ", ").
 std::string header_dict(const NpyArray& array) {
   std::string dict = "{'descr': " + dtype_text(array.dtype) +
-                     ", 'fortran_order': False, 'shape': " + shape_text(array.shape) + ", }";
+                     ", 'fortran_order': False, 'shape': " + npy_shape_text(array.shape) + ", }";
   if (!array.shape.empty()) {
     const int digits = static_cast<int>(std::to_string(array.shape.front()).size());
     if (digits < kGrowthAxisMaxDigits) dict.append(kGrowthAxisMaxDigits - digits, ' ');
@@ -344,12 +345,12 @@ std::vector<uint8_t> header_bytes(const std::string& dict) {
 std::vector<uint8_t> serialize(const NpyArray& array, const std::string& where) {
   const std::optional<int64_t> size = checked_size(array.shape);
   if (!size)
-    fail(where, "cannot write shape " + shape_text(array.shape) +
+    fail(where, "cannot write shape " + npy_shape_text(array.shape) +
                     ": negative dimension or more than " + std::to_string(kMaxElements) +
                     " elements");
   if (static_cast<int64_t>(array.data.size()) != *size)
     fail(where, "array has " + std::to_string(array.data.size()) + " values, but shape " +
-                    shape_text(array.shape) + " needs " + std::to_string(*size));
+                    npy_shape_text(array.shape) + " needs " + std::to_string(*size));
   std::vector<uint8_t> out = header_bytes(header_dict(array));
   out.reserve(out.size() + array.data.size() * item_size(array.dtype));
   for (double v : array.data) {

@@ -22,12 +22,6 @@ constexpr std::string_view kNpySuffix = ".npy";
 const char* const kMetaKeys[] = {"format",      "version", "texts",  "seed", "model",
                                  "joint_names", "parents", "source", "frame"};
 
-std::string shape_text(const std::vector<int64_t>& shape) {
-  std::string s = "(";
-  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
-  return s + (shape.size() == 1 ? ",)" : ")");
-}
-
 bool is_meta_key(const std::string& key) {
   for (const char* k : kMetaKeys)
     if (key == k) return true;
@@ -56,14 +50,14 @@ std::vector<Motion> read_joints(const ZipMembers& members, const std::string& wh
   const NpyArray a = npy_parse(bytes, name, /*allow_non_finite=*/true);
   const auto& s = a.shape;
   if (s.size() != 4 || s[2] != kNumJoints || s[3] != 3)
-    fail(name, "shape " + shape_text(s) + ", expected (N, T, 22, 3)");
-  if (s[0] < 1) fail(name, "shape " + shape_text(s) + " holds no people");
+    fail(name, "shape " + npy_shape_text(s) + ", expected (N, T, 22, 3)");
+  if (s[0] < 1) fail(name, "shape " + npy_shape_text(s) + " holds no people");
   if (s[0] > kMaxPeople)
-    fail(name, "shape " + shape_text(s) + " holds " + std::to_string(s[0]) +
+    fail(name, "shape " + npy_shape_text(s) + " holds " + std::to_string(s[0]) +
                    " people, more than the limit of " + std::to_string(kMaxPeople));
-  if (s[1] < 1) fail(name, "shape " + shape_text(s) + " holds no frames");
+  if (s[1] < 1) fail(name, "shape " + npy_shape_text(s) + " holds no frames");
   if (s[1] > kMaxFrames)
-    fail(name, "shape " + shape_text(s) + " holds " + std::to_string(s[1]) +
+    fail(name, "shape " + npy_shape_text(s) + " holds " + std::to_string(s[1]) +
                    " frames, more than the limit of " + std::to_string(kMaxFrames));
   const size_t per_person = static_cast<size_t>(s[1]) * kNumJoints * 3;
   std::vector<Motion> people(static_cast<size_t>(s[0]));
@@ -78,7 +72,7 @@ double read_fps(const ZipMembers& members, const std::string& where) {
   const std::string name = where + ":" + std::string(kFpsMember);
   const NpyArray a =
       npy_parse(require_member(members, kFpsMember, where, "frames per second, float32 ()"), name);
-  if (a.size() != 1) fail(name, "shape " + shape_text(a.shape) + ", expected a scalar ()");
+  if (a.size() != 1) fail(name, "shape " + npy_shape_text(a.shape) + ", expected a scalar ()");
   return a.data.front();
 }
 

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <vector>
@@ -29,9 +30,9 @@ constexpr double kClavicleRadius = 0.05;
 constexpr double kHandHalf[3] = {0.04, 0.015, 0.07};  // across, thickness, along the forearm
 constexpr double kHeelBack = 0.05;                    // heel behind the ankle
 constexpr double kFootHalfWidth = 0.05;
-constexpr double kSoleDepth = 0.065;                  // sole below the lowest foot joint
 constexpr double kToeLength = 0.06;                   // toe box beyond the toe joint
 constexpr double kToeHeight = 0.03;
+constexpr double kShinSoleClearance = 0.01;           // shin capsule's end above the sole
 constexpr double kComMargin = 0.05;                   // rest centre of mass inside the feet by this
 constexpr double kSelfContactMargin = 0.01;           // own bodies closer than this at rest: excluded
 
@@ -141,9 +142,18 @@ std::vector<GeomSpec> body_geoms(const Skeleton& sk, const std::array<Vector3d, 
       return {capsule(side + "thigh", left ? kLeftKnee : kRightKnee,
                       capsule_radius((side + "thigh").c_str()), "legs", "legs")};
     case kLeftKnee:
-    case kRightKnee:
-      return {capsule(side + "shin", left ? kLeftAnkle : kRightAnkle,
-                      capsule_radius((side + "shin").c_str()), "legs", "legs")};
+    case kRightKnee: {
+      // knee to ankle; where the ankle sits lower over the sole than the shin's radius (a flat
+      // foot of the data can have it 4-5 cm up), the capsule ends higher up the bone so that
+      // its round end stays kShinSoleClearance above the sole
+      GeomSpec shin = capsule(side + "shin", ankle, capsule_radius((side + "shin").c_str()),
+                              "legs", "legs");
+      const double bottom_z = p[j].z() + shin.b.z() - shin.radius;
+      const double lowest_ok = sole_z + kShinSoleClearance * g;
+      if (bottom_z < lowest_ok && shin.b.z() < -1e-9)
+        shin.b *= std::max(0.5, 1.0 - (lowest_ok - bottom_z) / -shin.b.z());
+      return {shin};
+    }
     case kLeftAnkle:
     case kRightAnkle: {
       // heel to toe joint along the foot, sole to ankle height
@@ -297,7 +307,9 @@ Vector3d rest_com(const Layout& l, const std::map<std::string, double>& density)
   return sum / mass;
 }
 
-Layout layout(const Skeleton& sk, double g, const std::map<std::string, double>& density) {
+// toe_height_m: the common sole below the lower toe joint (metres; FootShape).
+Layout layout(const Skeleton& sk, double g, double toe_height_m,
+              const std::map<std::string, double>& density) {
   Layout l;
   Pose rest;
   for (auto& q : rest.q_local) q.setIdentity();
@@ -305,7 +317,7 @@ Layout layout(const Skeleton& sk, double g, const std::map<std::string, double>&
   // one sole plane for both feet, below the lowest foot joint
   double sole_z = l.p_rest[kLeftAnkle].z();
   for (int j : {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot}) sole_z = std::min(sole_z, l.p_rest[j].z());
-  sole_z -= kSoleDepth * g;
+  sole_z -= toe_height_m;
   double heel_back = kHeelBack * g, toe_length = kToeLength * g;
   for (int j = 0; j < kNumJoints; ++j)
     l.geoms[j] = body_geoms(sk, l.p_rest, sole_z, heel_back, toe_length, j, g);
@@ -413,7 +425,57 @@ std::string indent(const std::string& text, int spaces) {
   return out;
 }
 
+// Turns each ankle -> toe joint bone down by `pitch` rad below horizontal (keeping its length and
+// heading), the slope a flat foot of the data has (FootShape).
+void pitch_feet(Skeleton& sk, double pitch) {
+  for (int toe : {kLeftFoot, kRightFoot}) {
+    const Vector3d f = sk.offsets[toe];
+    const Vector3d f_h(f.x(), f.y(), 0.0);
+    const Vector3d u = f_h.norm() > 1e-9 ? Vector3d(f_h.normalized()) : Vector3d::UnitX();
+    sk.offsets[toe] = f.norm() * (std::cos(pitch) * u - std::sin(pitch) * Vector3d::UnitZ());
+  }
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 }  // namespace
+
+FootShape estimate_foot_shape(const Motion& motion) {
+  FootShape shape;
+  const int64_t T = motion.num_frames();
+  if (T < 2) return shape;
+  std::vector<double> pitches, toe_heights;
+  for (const auto& [ankle, toe] : {std::pair{kLeftAnkle, kLeftFoot}, std::pair{kRightAnkle, kRightFoot}}) {
+    double toe_lowest = std::numeric_limits<double>::infinity(), ankle_lowest = toe_lowest;
+    for (int64_t t = 0; t < T; ++t) {
+      toe_lowest = std::min(toe_lowest, motion.joint_d(t, toe).z());
+      ankle_lowest = std::min(ankle_lowest, motion.joint_d(t, ankle).z());
+    }
+    for (int64_t t = 0; t < T; ++t) {
+      const Vector3d p_toe = motion.joint_d(t, toe);
+      const int64_t a = std::max<int64_t>(t - 1, 0), b = std::min<int64_t>(t + 1, T - 1);
+      Vector3d v = (motion.joint_d(b, toe) - motion.joint_d(a, toe)) * (motion.fps / (b - a));
+      v.z() = 0.0;
+      // flat: toe and ankle both near their lowest (heel strike lifts the toe, push-off the heel)
+      if (p_toe.z() > toe_lowest + 0.01 || motion.joint_d(t, ankle).z() > ankle_lowest + 0.01 ||
+          v.norm() > 0.3)
+        continue;
+      const Vector3d bone = p_toe - motion.joint_d(t, ankle);
+      if (bone.norm() < kMinBone_m) continue;
+      pitches.push_back(std::asin(std::clamp(-bone.z() / bone.norm(), -1.0, 1.0)));
+      toe_heights.push_back(p_toe.z());
+    }
+  }
+  if (pitches.empty()) return shape;
+  shape.planted_frames = static_cast<int64_t>(pitches.size());
+  shape.foot_pitch_rad = std::clamp(median(pitches), 0.0, 0.8);
+  shape.toe_height_m = std::clamp(median(toe_heights), 0.0, 0.04);
+  return shape;
+}
 
 Humanoid humanoid_build(const Skeleton& skeleton, const HumanoidOptions& options,
                         const std::filesystem::path& template_dir) {
@@ -434,12 +496,20 @@ Humanoid humanoid_build(const Skeleton& skeleton, const HumanoidOptions& options
   h.scale = skeleton_size(h.skeleton) / reference_size;
   if (!(h.scale > 0.0))
     fail("humanoid", "skeleton has no height (neck not above the feet at rest)");
-  Layout l = layout(h.skeleton, h.scale, t.density);
+  const double pitch = options.foot_pitch_rad.value_or(kDefaultFootPitch_rad);
+  double toe_height = options.toe_height_m.value_or(kDefaultToeHeight_m * h.scale);
+  if (!std::isfinite(pitch) || pitch < -0.8 || pitch > 0.8)
+    fail("humanoid", "foot pitch " + num(pitch) + " rad outside [-0.8, 0.8]");
+  if (options.toe_height_m && !(toe_height >= 0.0 && toe_height <= 0.1))
+    fail("humanoid", "toe height " + num(toe_height) + " m outside [0, 0.1]");
+  pitch_feet(h.skeleton, pitch);
+  Layout l = layout(h.skeleton, h.scale, toe_height, t.density);
   if (options.height_m > 0.0) {
     const double k = options.height_m / l.stature;
     for (auto& o : h.skeleton.offsets) o *= k;
     h.scale *= k;
-    l = layout(h.skeleton, h.scale, t.density);
+    toe_height *= k;
+    l = layout(h.skeleton, h.scale, toe_height, t.density);
   } else if (!(l.stature >= kMinHeight_m && l.stature <= kMaxHeight_m)) {
     fail("humanoid", "skeleton stature " + num(l.stature) + " m outside [" + num(kMinHeight_m) +
                          ", " + num(kMaxHeight_m) + "] m (give a height to scale it)");

@@ -217,19 +217,74 @@ std::vector<Eigen::Vector3d> retarget_fk(const mjModel& model, const double* qpo
   return p;
 }
 
+HumanoidRecipe retarget_recipe(const Motion& motion) {
+  HumanoidRecipe recipe;
+  recipe.skeleton = skeleton_fit(motion);
+  const FootShape feet = estimate_foot_shape(motion);
+  if (feet.planted_frames > 0) {
+    recipe.foot_pitch_rad = feet.foot_pitch_rad;
+    recipe.toe_height_m = feet.toe_height_m;
+  }
+  return recipe;
+}
+
+Humanoid humanoid_from_recipe(const HumanoidRecipe& recipe, const std::string& prefix,
+                              const std::filesystem::path& template_dir, const std::string& where) {
+  HumanoidOptions ho;
+  ho.prefix = prefix;
+  ho.model_name = "umf_humanoid_" + (prefix.empty() ? std::string("0") : prefix);
+  ho.foot_pitch_rad = recipe.foot_pitch_rad;
+  ho.toe_height_m = recipe.toe_height_m;
+  try {
+    return humanoid_build(recipe.skeleton, ho, template_dir);
+  } catch (const Error& e) {
+    fail(where, e.what());
+  }
+}
+
+Humanoid retarget_humanoid(const Motion& motion, const std::string& prefix,
+                           const std::filesystem::path& template_dir, const std::string& where) {
+  return humanoid_from_recipe(retarget_recipe(motion), prefix, template_dir, where);
+}
+
+nlohmann::json recipe_json(const HumanoidRecipe& recipe) {
+  nlohmann::json offsets = nlohmann::json::array();
+  for (const Eigen::Vector3d& o : recipe.skeleton.offsets) offsets.push_back({o.x(), o.y(), o.z()});
+  nlohmann::json j = {{"offsets", std::move(offsets)}};
+  j["foot_pitch_rad"] = recipe.foot_pitch_rad ? nlohmann::json(*recipe.foot_pitch_rad) : nullptr;
+  j["toe_height_m"] = recipe.toe_height_m ? nlohmann::json(*recipe.toe_height_m) : nullptr;
+  return j;
+}
+
+HumanoidRecipe recipe_from_json(const nlohmann::json& j, const std::string& where) {
+  HumanoidRecipe recipe;
+  const auto offsets = j.is_object() ? j.find("offsets") : j.end();
+  if (!j.is_object() || offsets == j.end() || !offsets->is_array() ||
+      offsets->size() != static_cast<size_t>(kNumJoints))
+    fail(where, "humanoid recipe needs \"offsets\": 22 [x, y, z] triples");
+  for (int k = 0; k < kNumJoints; ++k) {
+    const nlohmann::json& o = (*offsets)[k];
+    if (!o.is_array() || o.size() != 3 || !o[0].is_number() || !o[1].is_number() ||
+        !o[2].is_number())
+      fail(where, "humanoid recipe offset " + std::to_string(k) + " is not [x, y, z]");
+    recipe.skeleton.offsets[k] = {o[0].get<double>(), o[1].get<double>(), o[2].get<double>()};
+  }
+  for (const char* key : {"foot_pitch_rad", "toe_height_m"}) {
+    const auto v = j.find(key);
+    if (v == j.end() || v->is_null()) continue;
+    if (!v->is_number()) fail(where, std::string("humanoid recipe ") + key + " is not a number");
+    (std::string_view(key) == "foot_pitch_rad" ? recipe.foot_pitch_rad : recipe.toe_height_m) =
+        v->get<double>();
+  }
+  return recipe;
+}
+
 RetargetResult retarget_motion(const Motion& motion, const RetargetOptions& options,
                                const std::filesystem::path& template_dir, const std::string& where) {
   motion_validate(motion, where);
   const int64_t T = motion.num_frames();
   RetargetResult res;
-  HumanoidOptions ho;
-  ho.prefix = options.prefix;
-  ho.model_name = "umf_humanoid_" + (options.prefix.empty() ? std::string("0") : options.prefix);
-  try {
-    res.humanoid = humanoid_build(skeleton_fit(motion), ho, template_dir);
-  } catch (const Error& e) {
-    fail(where, e.what());
-  }
+  res.humanoid = retarget_humanoid(motion, options.prefix, template_dir, where);
   res.num_frames = T;
   res.fps = motion.fps;
   res.qpos_names = humanoid_qpos_names(options.prefix);

@@ -13,10 +13,12 @@
 
 #include "cli_run.h"
 #include "errors.h"
+#include "fixtures.h"
 #include "test_paths.h"
 #include "umf/motion/importers.h"
 #include "umf/motion/kinematics.h"
 #include "umf/retarget/hinges.h"
+#include "umf/retarget/ik.h"
 #include "umf/retarget/mujoco_load.h"
 
 namespace umf {
@@ -140,8 +142,15 @@ TEST(HumanoidTest, RestPoseSitesOnSkeletonJointsSolesOnTheGround) {
       const Vector3d site(d->site_xpos + 3 * mj_id(*m, mjOBJ_SITE, std::string(kJointNames[j])));
       EXPECT_LT((site - (p[j] + Vector3d(0, 0, h.pelvis_height_m))).norm(), 1e-6) << j;
       EXPECT_LT((site - h.p_rest_W[j]).norm(), 1e-9) << j;
-      // the built skeleton is the given one scaled by the stature ratio
-      EXPECT_LT((h.skeleton.offsets[j] - skeleton.offsets[j] * k).norm(), 1e-9) << j;
+      // the built skeleton is the given one scaled by the stature ratio, its toe bones turned
+      // down by the default foot pitch (FootShape)
+      if (j == kLeftFoot || j == kRightFoot) {
+        const Vector3d o = h.skeleton.offsets[j];
+        EXPECT_NEAR(o.norm(), skeleton.offsets[j].norm() * k, 1e-9) << j;
+        EXPECT_NEAR(std::asin(-o.z() / o.norm()), kDefaultFootPitch_rad, 1e-9) << j;
+      } else {
+        EXPECT_LT((h.skeleton.offsets[j] - skeleton.offsets[j] * k).norm(), 1e-9) << j;
+      }
     }
     EXPECT_DOUBLE_EQ(d->qpos[2], h.pelvis_height_m);
     // both soles (the foot boxes) touch z = 0; nothing is lower
@@ -313,6 +322,52 @@ TEST(HumanoidCliTest, WritesAHumanoidThatLoadsAndRejectsAbsurdHeights) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_EQ(bad.err, "umf: error: humanoid: height 20 m outside [0.5, 2.5] m\n");
   EXPECT_FALSE(std::filesystem::exists(bad_out));
+}
+
+// Bug fixed: a level toe bone with the sole 6.5 cm under the ankle put the soles of retargeted
+// captured clips 5-8 cm under the floor. The foot shape is now measured on the clip.
+TEST(HumanoidTest, FootShapeMeasuredOnTheClipPutsCapturedFeetOnTheFloor) {
+  UMF_REQUIRE_SHARED_DATA();
+  const Motion h3d = test::humanml3d_fixture_W();
+  const FootShape shape = estimate_foot_shape(h3d);
+  EXPECT_GT(shape.planted_frames, 50);
+  EXPECT_NEAR(shape.foot_pitch_rad, 0.26, 0.03);
+  EXPECT_NEAR(shape.toe_height_m, 0.008, 0.004);
+  for (const Motion& m : {h3d, import_bvh(test::kCmuBvh, BvhImportOptions{}).people[0]}) {
+    const RetargetResult r = retarget_motion(m, {}, template_dir());
+    const MjModelPtr model = load(r.humanoid);
+    MjDataPtr d(mj_makeData(model.get()));
+    std::vector<double> lowest;
+    for (int64_t t = 0; t < r.num_frames; ++t) {
+      std::copy_n(r.qpos.data() + t * kHumanoidNq, kHumanoidNq, d->qpos);
+      mj_kinematics(model.get(), d.get());
+      lowest.push_back(lowest_humanoid_z(*model, *d));
+    }
+    std::sort(lowest.begin(), lowest.end());
+    // the typical frame stands within 2 cm of the floor (was 5.5-8 cm under it)
+    EXPECT_NEAR(lowest[lowest.size() / 2], 0.0, 0.02);
+  }
+}
+
+TEST(HumanoidTest, FootShapeOptions) {
+  Motion still(1, 30.0);
+  EXPECT_EQ(estimate_foot_shape(still).planted_frames, 0);  // one frame: nothing to measure
+  HumanoidOptions o;
+  o.foot_pitch_rad = 0.3;
+  o.toe_height_m = 0.02;
+  const Humanoid h = humanoid_build(humanml3d_skeleton(true), o, template_dir());
+  // the sole lies toe_height_m under the lower toe joint at rest
+  const double toe_z = std::min(h.p_rest_W[kLeftFoot].z(), h.p_rest_W[kRightFoot].z());
+  EXPECT_NEAR(toe_z, 0.02, 1e-9);
+  const Vector3d toe = h.skeleton.offsets[kLeftFoot];
+  EXPECT_NEAR(std::asin(-toe.z() / toe.norm()), 0.3, 1e-9);
+  o.foot_pitch_rad = 1.0;
+  EXPECT_EQ(test::error_of([&] { humanoid_build(humanml3d_skeleton(true), o, template_dir()); }),
+            "humanoid: foot pitch 1 rad outside [-0.8, 0.8]");
+  o.foot_pitch_rad = 0.3;
+  o.toe_height_m = 0.2;
+  EXPECT_EQ(test::error_of([&] { humanoid_build(humanml3d_skeleton(true), o, template_dir()); }),
+            "humanoid: toe height 0.2 m outside [0, 0.1]");
 }
 
 }  // namespace

@@ -26,6 +26,9 @@ struct NpyArray {
   int64_t size() const;              // prod(shape), 1 for a scalar
 };
 
+// A shape as Python writes it: "(2, 3)", "(3,)", "()".
+std::string npy_shape_text(const std::vector<int64_t>& shape);
+
 // Parses .npy bytes; `name` labels errors ("scene.npz:joints.npy: ...").
 // Rejects NaN and Inf unless allow_non_finite.
 NpyArray npy_parse(std::span<const uint8_t> bytes, const std::string& name,

@@ -23,9 +23,11 @@
 #include <Eigen/Core>
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "umf/motion/kinematics.h"
+#include "umf/motion/motion.h"
 #include "umf/motion/skeleton.h"
 
 namespace umf {
@@ -41,7 +43,36 @@ struct HumanoidOptions {
   bool floor = false;     // add a ground plane at z = 0 and a light (a standalone scene); they are
                           // named "floor" and "light" (no prefix: they belong to the scene)
   std::string model_name = "umf_humanoid";  // <mujoco model="...">
+  // Foot shape (see FootShape; estimate_foot_shape measures it on a motion). Unset: the typical
+  // shape of the HumanML3D and CMU data, scaled with the skeleton.
+  std::optional<double> foot_pitch_rad;  // the ankle -> toe bone's slope below horizontal at rest
+  std::optional<double> toe_height_m;    // toe joint above the sole at rest, metres
 };
+
+// How the motion's feet stand: skeleton offsets give the ankle -> toe joint bone's length but not
+// how it slopes when the foot is flat, and the data's floor convention (HumanML3D puts the lowest
+// foot joint on it) fixes how far the sole lies below the toe joint. The humanoid's rest pose turns
+// that bone down by foot_pitch_rad and puts the common sole toe_height_m below the lower toe joint,
+// so that a flat foot of the data is a flat foot of the humanoid standing on z = 0 (not a sole
+// 5-8 cm under the floor, as a level bone with a sole below the ankle gave).
+struct FootShape {
+  double foot_pitch_rad = 0.0;
+  double toe_height_m = 0.0;
+  int64_t planted_frames = 0;  // frames (both feet counted) the estimate came from; 0: defaults
+};
+
+// The typical shape at scale 1 (HumanML3D rest size): estimate_foot_shape gives 0.262 rad /
+// 8.1 mm on the HumanML3D fixture and 0.305 rad / 24.1 mm on the CMU clip (whose importer puts
+// the lowest joint of the whole clip, not the planted toe, on the floor).
+inline constexpr double kDefaultFootPitch_rad = 0.28;
+inline constexpr double kDefaultToeHeight_m = 0.01;
+
+// Measures the foot shape of a motion on its flat-foot frames: a foot is flat where its toe joint
+// and its ankle both lie within 1 cm of their lowest heights in the clip and the toe moves
+// slower than 0.3 m/s; pitch = median asin((ankle z - toe z) / bone length), toe height = median toe z
+// (clamped to [0, 0.04] m; pitch to [0, 0.8] rad). Without planted frames (e.g. a single
+// frame) planted_frames is 0 and the options should stay unset (the scaled defaults).
+FootShape estimate_foot_shape(const Motion& motion);
 
 // The MJCF pieces of one humanoid, for composing scenes of several (each piece goes inside the
 // element named; the complete document is Humanoid::mjcf).

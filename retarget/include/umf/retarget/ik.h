@@ -28,6 +28,8 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -74,6 +76,32 @@ RetargetResult retarget_motion(const Motion& motion, const RetargetOptions& opti
 std::vector<RetargetResult> retarget_scene(const Scene& scene, const RetargetOptions& options,
                                            const std::filesystem::path& template_dir,
                                            const std::string& where = "scene");
+
+// How retarget_motion builds a person's humanoid: the skeleton fitted to the joints and the foot
+// shape measured on them (HumanoidOptions foot_pitch_rad / toe_height_m, unset when the clip has
+// no flat-foot frames). Retargeted scenes store it (meta.json "humanoid_recipes"), so a later
+// stage rebuilds exactly the model the qpos were solved on even after the joints change (a
+// physics-corrected scene's joints are the simulated ones).
+struct HumanoidRecipe {
+  Skeleton skeleton;
+  std::optional<double> foot_pitch_rad;
+  std::optional<double> toe_height_m;
+};
+
+HumanoidRecipe retarget_recipe(const Motion& motion);
+
+// humanoid_build of a recipe with the prefix and the model name "umf_humanoid_<prefix>".
+Humanoid humanoid_from_recipe(const HumanoidRecipe& recipe, const std::string& prefix,
+                              const std::filesystem::path& template_dir, const std::string& where);
+
+// humanoid_from_recipe(retarget_recipe(motion), ...): deterministic.
+Humanoid retarget_humanoid(const Motion& motion, const std::string& prefix,
+                           const std::filesystem::path& template_dir, const std::string& where);
+
+// {"offsets": 22 x [x, y, z] (m), "foot_pitch_rad": r | null, "toe_height_m": h | null}.
+nlohmann::json recipe_json(const HumanoidRecipe& recipe);
+// Throws Error("<where>: ...") for a malformed recipe.
+HumanoidRecipe recipe_from_json(const nlohmann::json& json, const std::string& where);
 
 // Site positions (umf joint order) of a qpos on a humanoid model (mj_kinematics).
 std::vector<Eigen::Vector3d> retarget_fk(const mjModel& model, const double* qpos);
