@@ -94,6 +94,7 @@ const std::vector<Benchmark>& benchmarks() {
       engine_benchmark(),
       corpus_benchmark(),
       retarget_benchmark(),
+      sim_benchmark(),
   };
   return all;
 }

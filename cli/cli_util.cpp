@@ -46,4 +46,30 @@ std::filesystem::path bundled_model_path(const std::string& relative) {
   fail(relative, "bundled file not found (looked in " + tried + "); set UMF_MODELS_DIR");
 }
 
+std::filesystem::path bundled_scene_path(const std::string& name) {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("UMF_SCENES_DIR"); env != nullptr && *env != '\0') {
+    const fs::path p = fs::path(env) / name;
+    if (!fs::is_regular_file(p)) fail(p.string(), "not found (UMF_SCENES_DIR is set)");
+    return p;
+  }
+  std::vector<fs::path> candidates;
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  if (!error) candidates.push_back(exe.parent_path().parent_path() / "scenes" / name);
+  const fs::path this_file(__FILE__);  // <checkout>/cli/cli_util.cpp
+  if (this_file.is_absolute())
+    candidates.push_back(this_file.parent_path().parent_path() / "scenes" / name);
+  std::string tried;
+  for (const fs::path& p : candidates) {
+    if (fs::is_regular_file(p)) return p;
+    tried += (tried.empty() ? "" : ", ") + p.lexically_normal().string();
+  }
+  fail(name, "bundled scene file not found (looked in " + tried + "); set UMF_SCENES_DIR");
+}
+
+std::filesystem::path humanoid_templates() {
+  return bundled_model_path("humanoid/humanoid.json").parent_path();
+}
+
 }  // namespace umf::cli

@@ -21,4 +21,12 @@ void write_scene_and_report(const std::filesystem::path& path, const Scene& scen
 // Throws Error naming the places tried when it is in none of them.
 std::filesystem::path bundled_model_path(const std::string& relative);
 
+// A scene file bundled under scenes/ (e.g. "flat.xml"), looked for like bundled_model_path:
+// $UMF_SCENES_DIR/<name> when set (and only there), <umf binary's folder>/../scenes/<name>,
+// then <source checkout>/scenes/<name>.
+std::filesystem::path bundled_scene_path(const std::string& name);
+
+// The folder of the humanoid templates (models/humanoid).
+std::filesystem::path humanoid_templates();
+
 }  // namespace umf::cli

@@ -10,6 +10,7 @@
 #include "umf/motion/kinematics.h"
 #include "umf/motion/scene_io.h"
 #include "umf/retarget/humanoid.h"
+#include "umf/retarget/ik.h"
 #include "umf/retarget/mujoco_load.h"
 
 namespace umf::cli {
@@ -26,14 +27,17 @@ struct HumanoidCommandOptions {
 
 int run_humanoid(const HumanoidCommandOptions& o) {
   Skeleton skeleton = humanml3d_skeleton(/*zup=*/true);
+  HumanoidOptions options;
   if (!o.from.empty()) {
     const Scene scene = scene_read(o.from);
     if (o.person < 0 || o.person >= scene.num_people())
       fail(o.from, "--person " + std::to_string(o.person) + ": the scene has " +
                        std::to_string(scene.num_people()) + " person(s)");
-    skeleton = skeleton_fit(scene.people[o.person]);
+    const HumanoidRecipe recipe = retarget_recipe(scene.people[o.person]);  // as retarget does
+    skeleton = recipe.skeleton;
+    options.foot_pitch_rad = recipe.foot_pitch_rad;
+    options.toe_height_m = recipe.toe_height_m;
   }
-  HumanoidOptions options;
   options.height_m = o.height_m;
   options.prefix = o.prefix;
   options.floor = o.floor;

@@ -4,7 +4,9 @@
 // --skeleton, shows the joints as spheres and capsules. Each person's humanoid is rebuilt from
 // their joints the way retarget_motion built it and must equal the stored MJCF (the qpos were
 // solved on exactly that model); where it does not (a scene retargeted by another version), the
-// scene is retargeted again here, with a warning.
+// scene is retargeted again here, with a warning (sim_input_from_scene). With --physics the
+// humanoids are simulated tracking the motion (umf score's controller, sim/physics.h) and the
+// simulated motion is drawn.
 #include <unistd.h>
 
 #include <chrono>
@@ -22,7 +24,9 @@
 #include "umf/retarget/hinges.h"
 #include "umf/retarget/humanoid.h"
 #include "umf/retarget/ik.h"
+#include "umf/sim/physics.h"
 #include "umf/sim/render.h"
+#include "umf/sim/sim_input.h"
 
 namespace umf::cli {
 namespace {
@@ -43,73 +47,9 @@ struct RenderCommandOptions {
   int samples = 0;   // anti-aliasing samples per pixel
   bool no_shadows = false;
   bool quiet = false;
-  // --physics (issue 6, the physics stage) goes here: simulated instead of retargeted qpos.
+  bool physics = false;     // render the simulated (physics-tracked) motion
+  bool unassisted = false;  // ... without the residual wrench
 };
-
-// A scene file bundled under scenes/ (e.g. "flat.xml"), looked for like bundled_model_path:
-// $UMF_SCENES_DIR/<name> when set (and only there), <umf binary's folder>/../scenes/<name>,
-// then <source checkout of this file>/scenes/<name>.
-fs::path bundled_scene_path(const std::string& name) {
-  if (const char* env = std::getenv("UMF_SCENES_DIR"); env != nullptr && *env != '\0') {
-    const fs::path p = fs::path(env) / name;
-    if (!fs::is_regular_file(p)) fail(p.string(), "not found (UMF_SCENES_DIR is set)");
-    return p;
-  }
-  std::vector<fs::path> candidates;
-  std::error_code error;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-  if (!error) candidates.push_back(exe.parent_path().parent_path() / "scenes" / name);
-  const fs::path this_file(__FILE__);  // <checkout>/cli/cmd_render.cpp
-  if (this_file.is_absolute())
-    candidates.push_back(this_file.parent_path().parent_path() / "scenes" / name);
-  std::string tried;
-  for (const fs::path& p : candidates) {
-    if (fs::is_regular_file(p)) return p;
-    tried += (tried.empty() ? "" : ", ") + p.lexically_normal().string();
-  }
-  fail(name, "bundled scene file not found (looked in " + tried + "); set UMF_SCENES_DIR");
-}
-
-std::string person_prefix(int i) {  // "p<i>_" (appending: GCC 12 warns falsely on "p" + ...)
-  std::string p = "p";
-  p += std::to_string(i);
-  p += '_';
-  return p;
-}
-
-fs::path humanoid_templates() { return bundled_model_path("humanoid/humanoid.json").parent_path(); }
-
-// Every person's humanoid as retarget_motion builds it (skeleton_fit of the joints, prefix
-// "p<i>_", model "umf_humanoid_p<i>_"); empty unless each equals the MJCF stored beside qpos.
-std::vector<Humanoid> stored_humanoids(const Scene& scene) {
-  const nlohmann::json stored = scene.extra_meta.value("humanoids", nlohmann::json());
-  if (!stored.is_array() || static_cast<int>(stored.size()) != scene.num_people()) return {};
-  std::vector<Humanoid> humanoids;
-  for (int i = 0; i < scene.num_people(); ++i) {
-    HumanoidOptions ho;
-    ho.prefix = person_prefix(i);
-    ho.model_name = "umf_humanoid_" + ho.prefix;
-    humanoids.push_back(humanoid_build(skeleton_fit(scene.people[i]), ho, humanoid_templates()));
-    if (!stored[i].is_string() || stored[i].get<std::string>() != humanoids.back().mjcf) return {};
-  }
-  return humanoids;
-}
-
-// Per person, the first `frames` frames of qpos (N, T, 70) as doubles.
-std::vector<std::vector<double>> person_qpos(const Scene& scene, int64_t frames,
-                                             const std::string& where) {
-  const NpyArray& q = scene.extra_arrays.at("qpos");
-  const int64_t N = scene.num_people(), T = scene.num_frames();
-  if (q.shape != std::vector<int64_t>{N, T, kHumanoidNq})
-    fail(where + ":qpos.npy",
-         "shape is not (N, T, 70) = (" + std::to_string(N) + ", " + std::to_string(T) + ", 70)");
-  std::vector<std::vector<double>> out(N);
-  for (int64_t i = 0; i < N; ++i) {
-    const auto begin = q.data.begin() + i * T * kHumanoidNq;
-    out[i].assign(begin, begin + frames * kHumanoidNq);
-  }
-  return out;
-}
 
 // The humanoids in the arena, or the bare arena for skeletons; owns what the clip points to.
 struct LoadedClip {
@@ -123,27 +63,19 @@ std::unique_ptr<LoadedClip> load_clip(const Scene& scene, const RenderCommandOpt
   const fs::path scene_file =
       o.scene_file.empty() ? bundled_scene_path("flat.xml") : fs::path(o.scene_file);
   auto loaded = std::make_unique<LoadedClip>();
-  const bool bodies = !o.skeleton && scene.extra_arrays.count("qpos") > 0;
+  const bool bodies = !o.skeleton && (scene_has_qpos(scene) || o.physics);
   if (bodies) {
-    std::vector<Humanoid> humanoids = stored_humanoids(scene);
-    std::vector<std::vector<double>> qpos;
-    if (!humanoids.empty()) {
-      qpos = person_qpos(scene, frames, o.in);
-    } else {
-      // qpos solved on other humanoids than this version builds (an older umf retarget): the
-      // angles would not fit these bodies, so solve them again
-      std::fprintf(stderr,
-                   "warning: %s: the stored humanoids differ from those rebuilt from the "
-                   "joints; retargeting again\n",
-                   o.in.c_str());
-      for (RetargetResult& r : retarget_scene(scene, {}, humanoid_templates(), o.in)) {
-        humanoids.push_back(std::move(r.humanoid));
-        r.qpos.resize(frames * kHumanoidNq);
-        qpos.push_back(std::move(r.qpos));
-      }
+    // the stored qpos when they fit the humanoids their joints give, else retargeted here
+    SimInput in = sim_input_from_scene(scene, humanoid_templates(), o.in);
+    for (const std::string& w : in.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    for (std::vector<double>& q : in.qpos) q.resize(frames * kHumanoidNq);
+    loaded->sim = build_sim_scene(in.humanoids, scene_file);
+    if (o.physics) {
+      PhysicsOptions physics;
+      physics.assisted = !o.unassisted;
+      in.qpos = simulate_tracking(*loaded->sim, in.qpos, scene.fps(), physics, o.in).qpos;
     }
-    loaded->sim = build_sim_scene(humanoids, scene_file);
-    loaded->clip = render_clip_bodies(*loaded->sim, std::move(qpos), scene.fps());
+    loaded->clip = render_clip_bodies(*loaded->sim, std::move(in.qpos), scene.fps());
     return loaded;
   }
   loaded->arena = mj_load_xml_text(read_file_text(scene_file), scene_file.string());
@@ -258,6 +190,12 @@ void register_render(Registry& registry) {
                   "MuJoCo arena (default the bundled scenes/flat.xml)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--skeleton", o->skeleton, "Draw the joints even when the scene has humanoids");
+  CLI::Option* physics = cmd->add_flag(
+      "--physics", o->physics,
+      "Render the physics simulation tracking the motion (retargets first when needed)");
+  cmd->add_flag("--unassisted", o->unassisted,
+                "With --physics: no residual force on the pelvis (the body may fall)")
+      ->needs(physics);
   cmd->add_option("--fps", o->fps, "Video frame rate (default the scene's; nearest frames)")
       ->check(CLI::Range(1.0, 240.0));
   cmd->add_option("--samples", o->samples,

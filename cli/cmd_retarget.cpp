@@ -6,6 +6,7 @@
 //                                              pelvis frame), hinges (rad/s)
 //   retarget_error_m.npy  float32 (N, T, 22)  |site - joint| per joint, metres
 // and the meta.json keys "humanoids" (N MJCF documents, person i's names prefixed "p<i>_"),
+// "humanoid_recipes" (N recipes they are built from: fitted skeleton offsets and foot shape, ik.h),
 // "qpos_names" and "qvel_names" (70 / 69 names without the prefix: the same for every person).
 // Retargeting again replaces them. Warnings (joint limits) go to stderr.
 #include <cstdio>
@@ -38,7 +39,8 @@ int run_retarget(const RetargetCommandOptions& o) {
   qpos.shape = {N, T, kHumanoidNq};
   qvel.shape = {N, T, kHumanoidNv};
   error.shape = {N, T, kNumJoints};
-  nlohmann::json humanoids = nlohmann::json::array();
+  nlohmann::json humanoids = nlohmann::json::array(), recipes = nlohmann::json::array();
+  for (const Motion& m : scene.people) recipes.push_back(recipe_json(retarget_recipe(m)));
   double sum = 0.0, worst = 0.0;
   for (const RetargetResult& r : results) {
     qpos.data.insert(qpos.data.end(), r.qpos.begin(), r.qpos.end());
@@ -53,6 +55,7 @@ int run_retarget(const RetargetCommandOptions& o) {
   scene.extra_arrays["qvel"] = std::move(qvel);
   scene.extra_arrays["retarget_error_m"] = std::move(error);
   scene.extra_meta["humanoids"] = std::move(humanoids);
+  scene.extra_meta["humanoid_recipes"] = std::move(recipes);
   scene.extra_meta["qpos_names"] = humanoid_qpos_names();
   scene.extra_meta["qvel_names"] = humanoid_qvel_names();
   std::printf("retargeted %lld person(s) x %lld frames: mean error %.2f mm, max %.2f mm\n",

@@ -36,6 +36,7 @@ void register_all(Registry& registry) {
   register_humanoid(registry);
   register_retarget(registry);
   register_render(registry);
+  register_score(registry);
 }
 
 void register_help(Registry& registry) {

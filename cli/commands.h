@@ -48,5 +48,6 @@ void register_vocab(Registry& registry);
 void register_humanoid(Registry& registry);
 void register_retarget(Registry& registry);
 void register_render(Registry& registry);
+void register_score(Registry& registry);
 
 }  // namespace umf::cli

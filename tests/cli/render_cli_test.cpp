@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "cli_run.h"
+#include "fixtures.h"
 #include "test_paths.h"
 #include "umf/motion/io.h"
 #include "umf/motion/scene_io.h"
@@ -22,23 +23,10 @@ namespace fs = std::filesystem;
 using test::run_umf;
 using test::RunResult;
 
-// The CMU clip cut to its first 12 frames at 120 Hz: 3 frames once imported at 30 fps.
-fs::path cmu_cut(const fs::path& dir) {
-  std::ifstream in(test::kCmuBvh);
-  std::string text, line;
-  while (std::getline(in, line) && line.rfind("MOTION", 0) != 0) text += line + "\n";
-  std::getline(in, line);  // Frames: 2752
-  std::getline(in, line);  // Frame Time: .0083333
-  text += "MOTION\nFrames: 12\n" + line + "\n";
-  for (int i = 0; i < 12 && std::getline(in, line); ++i) text += line + "\n";
-  write_file_atomic(dir / "cut.bvh", text);
-  return dir / "cut.bvh";
-}
-
 // dir/cut.npz (imported) and dir/cut_q.npz (retargeted).
 void import_and_retarget(const fs::path& dir) {
   RunResult r =
-      run_umf("import bvh " + cmu_cut(dir).string() + " --out " + (dir / "cut.npz").string(), dir);
+      run_umf("import bvh " + test::cmu_bvh_cut(dir, 12).string() + " --out " + (dir / "cut.npz").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = run_umf("retarget " + (dir / "cut.npz").string() + " --out " + (dir / "cut_q.npz").string(),
               dir);
@@ -150,7 +138,7 @@ TEST(RenderCliTest, BadInputExitsNonZeroWithOneLineAndWritesNothing) {
   // a stale humanoid (another version's retarget): solved again, with a warning
   const RunResult r = run_umf("render " + d + "stale.npz --png " + d + "stale.png", dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.err, HasSubstr("stored humanoids differ from those rebuilt from the joints"));
+  EXPECT_THAT(r.err, HasSubstr("stored humanoid differs from the one its joints give"));
   fs::remove(dir / "stale.png");
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();

@@ -31,6 +31,9 @@ const Benchmark& corpus_benchmark();
 // The retargeting (inverse kinematics) benchmark (retarget_bench.cpp).
 const Benchmark& retarget_benchmark();
 
+// The simulator benchmark: kinematic scoring, physics, rendering (sim_bench.cpp).
+const Benchmark& sim_benchmark();
+
 // Every registered benchmark, in a fixed order.
 const std::vector<Benchmark>& benchmarks();
 
