@@ -139,7 +139,7 @@ PlausibilityReport make_report(const std::string& file, KinematicScore kinematic
     add_check(r, "float_mm", p, k.float_mm, th.float_mm);
     add_check(r, "skate_ratio", p, k.skate_ratio, th.skate_ratio);
     add_check(r, "jitter", p, k.jitter, th.jitter);
-    add_check(r, "balance_outside_ratio", p, k.balance_outside_ratio, th.balance_outside_ratio);
+    r.checks.push_back({"balance_outside_ratio", p, k.balance_outside_ratio, 1.0, true, false});
     add_check(r, "self_penetration_ratio", p, k.self_penetration_ratio,
               th.self_penetration_ratio);
     if (k.has_reference)
@@ -164,7 +164,8 @@ nlohmann::ordered_json report_json(const PlausibilityReport& r) {
   nlohmann::ordered_json checks = nlohmann::ordered_json::array();
   for (const ReportCheck& c : r.checks)
     checks.push_back({{"name", c.name}, {"person", c.person}, {"value", c.value},
-                      {"threshold", c.threshold}, {"pass", c.pass}});
+                      {"threshold", c.counts ? nlohmann::ordered_json(c.threshold) : nullptr},
+                      {"pass", c.pass}, {"judged", c.counts}});
   j["checks"] = std::move(checks);
   j["verdict"] = r.plausible ? "plausible" : "implausible";
   j["failed"] = r.failed;
@@ -180,8 +181,9 @@ std::string report_table(const PlausibilityReport& r) {
   for (const ReportCheck& c : r.checks) {
     const std::string who = c.person >= 0 ? std::to_string(c.person) : "scene";
     std::snprintf(line, sizeof(line), "%-32s %-7s %12s %12s  %s\n", c.name.c_str(), who.c_str(),
-                  fmt(c.value, 4).c_str(), ("<= " + fmt(c.threshold, 4)).c_str(),
-                  c.pass ? "pass" : "FAIL");
+                  fmt(c.value, 4).c_str(),
+                  c.counts ? ("<= " + fmt(c.threshold, 4)).c_str() : "-",
+                  !c.counts ? "info" : c.pass ? "pass" : "FAIL");
     s << line;
   }
   s << "verdict: " << (r.plausible ? "plausible" : "implausible");

@@ -97,7 +97,7 @@ TEST(KinematicTest, StandingClipLoweredOrRaisedReportsPenetrationOrFloat) {
   const PersonKinematicScore still = score(0.0);
   EXPECT_LT(still.penetration_mm, 2.0);
   EXPECT_LT(still.float_mm, 2.0);
-  EXPECT_NEAR(still.mass_kg, 71.8, 0.5);  // this stature; retarget/README.md: 71 kg at 1.75 m
+  EXPECT_NEAR(still.mass_kg, 71.8, 0.5);  // retarget/README.md: 71.8 kg at 1.75 m
   ASSERT_EQ(still.frames.size(), static_cast<size_t>(kTwoSeconds));
   EXPECT_NEAR(still.frames[0].lowest_z_m, 0.0, 1e-9);  // the soles on z = 0 (humanoid.h)
 

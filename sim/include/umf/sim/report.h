@@ -27,7 +27,6 @@ struct ReportThresholds {
   double float_mm = 40.0;               // mean height of the lowest body point over the ground
   double skate_ratio = 0.10;            // GMD foot-skating ratio
   double jitter = 600.0;                // mean jerk, m/s^3
-  double balance_outside_ratio = 0.6;   // supported frames with the XcoM outside the feet
   double self_penetration_ratio = 0.2;  // frames with a body through a non-adjacent own body
   double retarget_error_mm = 30.0;      // mean site-to-joint distance
   double interperson_max_depth_mm = 60.0;   // deepest body of one person inside another's
@@ -41,6 +40,7 @@ struct ReportCheck {
   double value = 0.0;
   double threshold = 0.0;  // value <= threshold passes (success: value 1 passes, threshold 1)
   bool pass = true;
+  bool counts = true;      // false: reported only, outside the verdict (see make_report)
 };
 
 struct PlausibilityReport {
@@ -52,7 +52,9 @@ struct PlausibilityReport {
   std::vector<std::string> failed;       // "person 0: float_mm 52.1 > 40"
 };
 
-// Runs the checks of the thresholds over the scores.
+// Runs the checks of the thresholds over the scores. balance_outside_ratio is reported but not
+// judged: the extrapolated centre of mass leaves the feet in every stride of a run (a corpus
+// chase scores 1.0, the CMU clip 0.25), so as a check it would call all running implausible.
 PlausibilityReport make_report(const std::string& file, KinematicScore kinematic,
                                std::optional<PhysicsResult> physics,
                                const ReportThresholds& thresholds = {});
