@@ -51,8 +51,9 @@ void check_inputs(const SimScene& scene, const std::vector<std::vector<double>>&
   if (!(o.timestep_s > 0.0) || o.timestep_s > 0.05 || !std::isfinite(o.timestep_s))
     fail(where, "physics timestep must lie in (0, 0.05] s");
   if (!(o.fail_distance_m > 0.0)) fail(where, "failure distance must be positive");
-  if (!(o.residual_window_s >= 0.0) || !(o.support_height_m >= 0.0))
-    fail(where, "residual window and support height must not be negative");
+  if (!(o.residual_window_s >= 0.0) || !(o.support_height_m >= 0.0) ||
+      !(o.residual_free_m >= 0.0))
+    fail(where, "residual window, free radius and support height must not be negative");
   if (!(o.residual_kp_per_kg >= 0.0 && o.residual_kd_per_kg >= 0.0 &&
         o.residual_rot_kp_per_kg >= 0.0 && o.residual_rot_kd_per_kg >= 0.0))
     fail(where, "residual gains must not be negative");
@@ -259,6 +260,7 @@ Reference prepare_reference(const SimScene& scene, const mjModel& m,
 
 struct PersonGains {
   double mass_kg = 0.0, kp = 0.0, kd = 0.0, kp_rot = 0.0, kd_rot = 0.0;
+  double free_m = 0.0;  // residual_free_m
 };
 
 PersonGains person_gains(const mjModel& m, const SimScene& scene, int person,
@@ -270,6 +272,7 @@ PersonGains person_gains(const mjModel& m, const SimScene& scene, int person,
   g.kd = o.residual_kd_per_kg * g.mass_kg;
   g.kp_rot = o.residual_rot_kp_per_kg * g.mass_kg;
   g.kd_rot = o.residual_rot_kd_per_kg * g.mass_kg;
+  g.free_m = o.residual_free_m;
   return g;
 }
 
@@ -311,8 +314,12 @@ void residual_wrench(const mjData& d, const SimPerson& p, const PersonGains& k, 
   const double* vr = v_ref + p.dof_adr;
   double rot_err_P[3];
   mju_subQuat(rot_err_P, qr + 3, q + 3);  // q * quat(err) = q_ref: the error in the pelvis frame
+  // the position error beyond the free radius (physics.h): drift within it costs nothing
+  Vector3d e_W(qr[0] - q[0], qr[1] - q[1], qr[2] - q[2]);
+  const double e = e_W.norm();
+  e_W *= e > k.free_m ? 1.0 - k.free_m / e : 0.0;
   for (int c = 0; c < 3; ++c) {
-    applied_F_W[c] = k.kp * (qr[c] - q[c]) + k.kd * vr[c];
+    applied_F_W[c] = k.kp * e_W[c] + k.kd * vr[c];
     applied_tau_P[c] = k.kp_rot * rot_err_P[c] + k.kd_rot * vr[3 + c];
     F_W[c] = applied_F_W[c] - k.kd * v[c];
     tau_P[c] = applied_tau_P[c] - k.kd_rot * v[3 + c];

@@ -1,6 +1,6 @@
 // Tests for physics.cpp (known answers of issue 6): a standing pose is held unassisted for 5 s;
 // the HumanML3D fixture and the CMU clip are tracked (assisted) within 30 mm with a mean residual
-// below 0.3 body weights (the issue asks a quarter: not met yet), while the same clips raised 50 mm need most of a body weight;
+// below a quarter of body weight, while the same clips raised 50 mm need most of a body weight;
 // unassisted tracking of a person in the air fails; results are deterministic; persons pressed
 // together push each other; bad input throws naming it.
 #include "umf/sim/physics.h"
@@ -111,7 +111,7 @@ TEST(PhysicsTest, HumanMl3dFixtureTrackedWithLittleHelp) {
   const PhysicsResult res = simulate_tracking(r.scene, r.qpos, r.fps);
   print("HumanML3D 000000, assisted", res);
   EXPECT_LT(res.persons[0].mpjpe_mm, 30.0);
-  EXPECT_LT(res.persons[0].residual_force_ratio, 0.30);  // issue 6 asks 0.25: not met yet (0.28)
+  EXPECT_LT(res.persons[0].residual_force_ratio, 0.25);
   EXPECT_TRUE(res.persons[0].success);
   shift_root_z(r, 0.05);
   const PhysicsResult raised = simulate_tracking(r.scene, r.qpos, r.fps);
@@ -119,21 +119,21 @@ TEST(PhysicsTest, HumanMl3dFixtureTrackedWithLittleHelp) {
   EXPECT_GT(raised.persons[0].residual_force_ratio, 0.6);
 }
 
-// The whole CMU clip (forward jumps, 23 s). Its mean residual is about 0.29 body weights against
-// the issue's 0.25 (the HumanML3D fixture 0.28): not met yet, see docs/BENCHMARKS.md "Physics".
+// The whole CMU clip (forward jumps, 23 s).
 TEST(PhysicsTest, CmuClipTrackedWithLittleHelp) {
   const Scene cmu = import_bvh(test::kCmuBvh, BvhImportOptions{});
   Retargeted r = retargeted(cmu);
   const PhysicsResult res = simulate_tracking(r.scene, r.qpos, r.fps);
   print("CMU 01_01, assisted", res);
   EXPECT_LT(res.persons[0].mpjpe_mm, 30.0);
-  EXPECT_LT(res.persons[0].residual_force_ratio, 0.30);
+  EXPECT_LT(res.persons[0].residual_force_ratio, 0.25);
   EXPECT_TRUE(res.persons[0].success);
   shift_root_z(r, 0.05);
   const PhysicsResult raised = simulate_tracking(r.scene, r.qpos, r.fps);
   print("CMU 01_01 raised 50 mm, assisted", raised);
   EXPECT_GT(raised.persons[0].residual_force_ratio, 0.6);
   EXPECT_GT(raised.persons[0].residual_force_ratio, 2.5 * res.persons[0].residual_force_ratio);
+  EXPECT_GT(raised.persons[0].residual_up_ratio, 0.6);  // the help holds it up
 }
 
 TEST(PhysicsTest, PersonInTheAirFallsUnassisted) {

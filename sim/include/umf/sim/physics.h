@@ -25,12 +25,15 @@
 //                 at dt = 1/450 s) and qfrc_applied = tau_ff (whose passive part already adds
 //                 kd * qdot_ref, so the damping acts on qdot - qdot_ref);
 //         root (assisted only): the residual wrench, a PD on the pelvis pose
-//                 F_W = kp m (p_ref - p) + kd m (v_ref - v),
+//                 F_W = kp m e_free + kd m (v_ref - v),
+//                 e_free = (p_ref - p) shortened by residual_free_m (0 within it),
 //                 tau = kp_rot m log(q^-1 q_ref) + kd_rot m (w_ref - w)   (pelvis frame),
 //                 m = the person's mass, applied as qfrc_applied on the free joint.
 //     Its size is the measure: real motion needs little (contacts carry the weight, friction
-//     pushes), floating motion about one body weight (the PD sags g / kp = 33 mm and holds the
-//     rest), sliding or penetrating motion large horizontal or upward help.
+//     pushes), floating motion about one body weight (the PD sags 10 mm + g / kp = 43 mm and
+//     holds the rest), sliding or penetrating motion large horizontal or upward help. The free
+//     radius (1 cm, about how well a captured clip's floor and our soles agree) keeps the
+//     residual from paying for the drift that foot-height noise of the data causes.
 //     Ground alignment (align_to_ground, as PHC places its references): a retargeted clip
 //     whose feet stand a little under the floor (the data's floor convention against the
 //     humanoid's soles) would be pushed up by the ground and held down by the residual. Each
@@ -60,6 +63,7 @@ struct PhysicsOptions {
   double residual_kd_per_kg = 35.0;    // N s/m per kg
   double residual_rot_kp_per_kg = 60.0;  // N m/rad per kg
   double residual_rot_kd_per_kg = 6.0;   // N m s/rad per kg
+  double residual_free_m = 0.01;       // pelvis drift the residual lets go (see below), metres
   double support_height_m = 0.03;      // reference foot-box corners below this carry the weight
   double fail_distance_m = 0.5;        // mean site distance to the reference that is a failure
   bool align_to_ground = true;         // lift a reference whose standing feet sink (see below)
