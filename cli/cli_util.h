@@ -1,6 +1,8 @@
 // Small helpers shared by the CLI commands.
 #pragma once
 
+#include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -28,5 +30,24 @@ std::filesystem::path bundled_scene_path(const std::string& name);
 
 // The folder of the humanoid templates (models/humanoid).
 std::filesystem::path humanoid_templates();
+
+// A progress bar on stderr: redrawn in place on a terminal ("[####      ]  40% 200/500 clips,
+// 3 s, 4 s left"), else a line per `lines` steps (e.g. 10: every 10 %). Quiet: nothing.
+class ProgressBar {
+ public:
+  ProgressBar(const char* unit, int lines, bool quiet);
+  ~ProgressBar();  // ends a bar left open (an error message then starts on its own line)
+  ProgressBar(const ProgressBar&) = delete;
+  ProgressBar& operator=(const ProgressBar&) = delete;
+  void update(int64_t done, int64_t total);
+
+ private:
+  const char* unit_;
+  int lines_;
+  bool quiet_, tty_;
+  bool open_line_ = false;
+  int last_line_ = 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_{};
+};
 
 }  // namespace umf::cli

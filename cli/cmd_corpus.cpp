@@ -1,8 +1,6 @@
 // `umf corpus add|stats`: the training-data folder (layout in generator/data/corpus_io.h).
-#include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -83,38 +81,6 @@ std::pair<int, int> parse_people(const std::string& text) {
   throw Error("--people '" + text + "': expected N or LOW-HIGH within 1-6, e.g. 2 or 1-6");
 }
 
-// A progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise.
-class ProgressBar {
- public:
-  explicit ProgressBar(bool quiet) : quiet_(quiet), tty_(::isatty(2) == 1) {}
-  void update(int64_t done, int64_t total) {
-    if (quiet_) return;
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    const int percent = static_cast<int>(100 * done / total);
-    if (tty_) {
-      const auto now = std::chrono::steady_clock::now();
-      if (done != total && now - last_ < std::chrono::milliseconds(100)) return;
-      last_ = now;
-      const int filled = static_cast<int>(30 * done / total);
-      const double eta = done > 0 ? seconds * double(total - done) / double(done) : 0.0;
-      std::fprintf(stderr, "\r[%.*s%*s] %3d%% %lld/%lld clips, %.0f s, %.0f s left ", filled,
-                   "##############################", 30 - filled, "", percent,
-                   static_cast<long long>(done), static_cast<long long>(total), seconds, eta);
-      if (done == total) std::fputc('\n', stderr);
-    } else if (percent / 10 > last_decile_ || done == total) {
-      last_decile_ = percent / 10;
-      std::fprintf(stderr, "%3d%% %lld/%lld clips, %.0f s\n", percent,
-                   static_cast<long long>(done), static_cast<long long>(total), seconds);
-    }
-  }
-
- private:
-  bool quiet_, tty_;
-  int last_decile_ = 0;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_{};
-};
-
 }  // namespace
 
 void register_corpus(Registry& registry) {
@@ -128,7 +94,7 @@ void register_corpus(Registry& registry) {
     options.seed = build->seed;
     std::tie(options.min_people, options.max_people) = parse_people(build->people);
     options.threads = build->threads;
-    auto bar = std::make_shared<ProgressBar>(build->quiet);
+    auto bar = std::make_shared<ProgressBar>("clips", 10, build->quiet);
     options.progress = [bar](int64_t done, int64_t total) { bar->update(done, total); };
     const corpus::CorpusBuildReport report = corpus::corpus_build(options);
     std::printf("wrote %lld clips (%.1f min of motion) to %s in %.1f s: train %lld, val %lld, test %lld\n",
@@ -148,7 +114,7 @@ void register_corpus(Registry& registry) {
 
   auto check = std::make_shared<CorpusCliOptions>();
   CLI::App* check_cmd = registry.add(*group, "check", "Check every procedural clip against the corpus validity criteria", [check] {
-    auto bar = std::make_shared<ProgressBar>(check->json);
+    auto bar = std::make_shared<ProgressBar>("clips", 10, check->json);
     const corpus::CorpusCheck c = corpus::corpus_check(
         check->dir, {}, 0, [bar](int64_t done, int64_t total) { bar->update(done, total); });
     const corpus::ClipValidity& w = c.worst;

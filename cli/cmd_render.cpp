@@ -7,9 +7,7 @@
 // scene is retargeted again here, with a warning (sim_input_from_scene). With --physics the
 // humanoids are simulated tracking the motion (umf score's controller, sim/physics.h) and the
 // simulated motion is drawn.
-#include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -85,44 +83,6 @@ std::unique_ptr<LoadedClip> load_clip(const Scene& scene, const RenderCommandOpt
   return loaded;
 }
 
-// A progress bar on stderr: redrawn in place on a terminal, a line per 25 % otherwise.
-class FrameProgress {
- public:
-  explicit FrameProgress(bool quiet) : quiet_(quiet), tty_(::isatty(2) == 1) {}
-  ~FrameProgress() {
-    if (open_line_) std::fputc('\n', stderr);  // an error message follows on its own line
-  }
-  FrameProgress(const FrameProgress&) = delete;
-  FrameProgress& operator=(const FrameProgress&) = delete;
-  void update(int64_t done, int64_t total) {
-    if (quiet_) return;
-    const auto now = std::chrono::steady_clock::now();
-    const double seconds = std::chrono::duration<double>(now - start_).count();
-    const int percent = static_cast<int>(100 * done / total);
-    if (tty_) {
-      if (done != total && now - last_ < std::chrono::milliseconds(100)) return;
-      last_ = now;
-      const int filled = static_cast<int>(30 * done / total);
-      std::fprintf(stderr, "\r[%.*s%*s] %3d%% %lld/%lld frames, %.1f frames/s ", filled,
-                   "##############################", 30 - filled, "", percent,
-                   static_cast<long long>(done), static_cast<long long>(total),
-                   done / std::max(seconds, 1e-9));
-      open_line_ = done != total;
-      if (done == total) std::fputc('\n', stderr);
-    } else if (percent / 25 > last_quarter_ || done == total) {
-      last_quarter_ = percent / 25;
-      std::fprintf(stderr, "%3d%% %lld/%lld frames, %.0f s\n", percent,
-                   static_cast<long long>(done), static_cast<long long>(total), seconds);
-    }
-  }
-
- private:
-  bool quiet_, tty_;
-  bool open_line_ = false;  // a bar drawn without its final newline
-  int last_quarter_ = 0;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_{};
-};
-
 int run_render(const RenderCommandOptions& o) {
   if (o.out.empty() && o.png.empty()) {
     std::fprintf(stderr, "render: give --out VIDEO.mp4 and/or --png STILL.png\n");
@@ -152,7 +112,7 @@ int run_render(const RenderCommandOptions& o) {
   }
   if (!o.out.empty()) {
     make_parent_dirs(o.out);
-    FrameProgress bar(o.quiet);
+    ProgressBar bar("frames", 4, o.quiet);
     render_video(loaded->clip, options, o.out,
                  [&bar](int64_t done, int64_t total) { bar.update(done, total); });
     std::printf("wrote %s: %lld frames of %s, %s, %d x %d at %g fps\n", o.out.c_str(),
