@@ -70,14 +70,16 @@ double best_seconds(int repeats, F&& run) {
   for (int k = 0; k < std::max(1, repeats); ++k) {
     const auto start = std::chrono::steady_clock::now();
     run();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    best = std::min(
+        best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   return best;
 }
 
 nlohmann::json bench_sim(const BenchOptions& options, std::ostream& log) {
   const fs::path clip = "/usr/share/assimp/models/BVH/01_01.bvh";
-  if (!fs::exists(clip)) fail(clip.string(), "benchmark input not found (install assimp-testmodels)");
+  if (!fs::exists(clip))
+    fail(clip.string(), "benchmark input not found (install assimp-testmodels)");
   const Motion motion = import_bvh(clip, BvhImportOptions{}).people.at(0);
   const RetargetResult r = retarget_motion(motion, {}, models_dir() / "humanoid", clip.string());
   const int64_t T = r.num_frames;
@@ -86,9 +88,8 @@ nlohmann::json bench_sim(const BenchOptions& options, std::ostream& log) {
   nlohmann::json kin = nlohmann::json::object();
   for (int N : {1, 2, 8}) {
     const Crowd c = crowd(motion, r, N, T, false);
-    const double s = best_seconds(options.repeats, [&] {
-      score_kinematic(c.scene, c.qpos, motion.fps, &c.reference);
-    });
+    const double s = best_seconds(
+        options.repeats, [&] { score_kinematic(c.scene, c.qpos, motion.fps, &c.reference); });
     kin[std::to_string(N)] = N * T / s;
     log << "kinematic, " << N << " person(s): " << N * T / s << " person-frames/s\n";
   }

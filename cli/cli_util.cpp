@@ -16,7 +16,8 @@ void make_parent_dirs(const std::filesystem::path& path) {
   if (parent.empty()) return;
   std::error_code error;
   std::filesystem::create_directories(parent, error);
-  if (error) fail(path.string(), "cannot create folder " + parent.string() + ": " + error.message());
+  if (error)
+    fail(path.string(), "cannot create folder " + parent.string() + ": " + error.message());
 }
 
 void write_scene_and_report(const std::filesystem::path& path, const Scene& scene) {
@@ -35,7 +36,8 @@ std::filesystem::path bundled_path(const char* folder, const char* env_var,
   namespace fs = std::filesystem;
   if (const char* env = std::getenv(env_var); env != nullptr && *env != '\0') {
     const fs::path p = fs::path(env) / relative;
-    if (!fs::is_regular_file(p)) fail(p.string(), std::string("not found (") + env_var + " is set)");
+    if (!fs::is_regular_file(p))
+      fail(p.string(), std::string("not found (") + env_var + " is set)");
     return p;
   }
   std::vector<fs::path> candidates;

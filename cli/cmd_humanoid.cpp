@@ -18,7 +18,7 @@ namespace {
 
 struct HumanoidCommandOptions {
   double height_m = 0.0;  // 0: the skeleton's own size
-  std::string from;       // scene file whose person's skeleton to use ("" = HumanML3D rest skeleton)
+  std::string from;  // scene file whose person's skeleton to use ("" = HumanML3D rest skeleton)
   int person = 0;
   std::string prefix;
   bool floor = false;
@@ -41,7 +41,8 @@ int run_humanoid(const HumanoidCommandOptions& o) {
   options.height_m = o.height_m;
   options.prefix = o.prefix;
   options.floor = o.floor;
-  const std::filesystem::path templates = bundled_model_path("humanoid/humanoid.json").parent_path();
+  const std::filesystem::path templates =
+      bundled_model_path("humanoid/humanoid.json").parent_path();
   Humanoid humanoid;
   try {
     humanoid = humanoid_build(skeleton, options, templates);
@@ -65,13 +66,15 @@ int run_humanoid(const HumanoidCommandOptions& o) {
 
 void register_humanoid(Registry& registry) {
   auto o = std::make_shared<HumanoidCommandOptions>();
-  CLI::App* cmd = registry.add(registry.app(), "humanoid",
-                               "Write the MuJoCo humanoid (MJCF) of a skeleton",
-                               [o] { return run_humanoid(*o); });
-  cmd->add_option("--height", o->height_m,
-                  "Stature in metres, sole to top of head, in [0.5, 2.5] (default: the skeleton's own)");
-  cmd->add_option("--from", o->from, "Scene file (.npz) whose person's fitted skeleton to use "
-                                     "(default: the HumanML3D rest skeleton)");
+  CLI::App* cmd =
+      registry.add(registry.app(), "humanoid", "Write the MuJoCo humanoid (MJCF) of a skeleton",
+                   [o] { return run_humanoid(*o); });
+  cmd->add_option(
+      "--height", o->height_m,
+      "Stature in metres, sole to top of head, in [0.5, 2.5] (default: the skeleton's own)");
+  cmd->add_option("--from", o->from,
+                  "Scene file (.npz) whose person's fitted skeleton to use "
+                  "(default: the HumanML3D rest skeleton)");
   cmd->add_option("--person", o->person, "Person of --from (default 0)");
   cmd->add_option("--prefix", o->prefix, "Prefix for every name, e.g. p0_");
   cmd->add_flag("--floor", o->floor, "Add a ground plane and a light (a standalone scene)");

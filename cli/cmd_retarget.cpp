@@ -1,8 +1,9 @@
 // `umf retarget SCENE.npz --out OUT.npz`: every person of a scene onto its own MuJoCo humanoid
 // (retarget/include/umf/retarget/ik.h). The output is the input scene (joints, texts, source and
 // every earlier extra kept) plus the members
-//   qpos.npy              float32 (N, T, 70)  root position (m, W), root quaternion (w first), hinges (rad)
-//   qvel.npy              float32 (N, T, 69)  root velocity (m/s, W), angular velocity (rad/s,
+//   qpos.npy              float32 (N, T, 70)  root position (m, W), root quaternion (w first),
+//   hinges (rad) qvel.npy              float32 (N, T, 69)  root velocity (m/s, W), angular velocity
+//   (rad/s,
 //                                              pelvis frame), hinges (rad/s)
 //   retarget_error_m.npy  float32 (N, T, 22)  |site - joint| per joint, metres
 // and the meta.json keys "humanoids" (N MJCF documents, person i's names prefixed "p<i>_"),
@@ -31,7 +32,8 @@ int run_retarget(const RetargetCommandOptions& o) {
   Scene scene = scene_read(o.in);
   RetargetOptions options;
   options.iterations = o.iterations;
-  const std::filesystem::path templates = bundled_model_path("humanoid/humanoid.json").parent_path();
+  const std::filesystem::path templates =
+      bundled_model_path("humanoid/humanoid.json").parent_path();
   const std::vector<RetargetResult> results = retarget_scene(scene, options, templates, o.in);
 
   const int64_t N = scene.num_people(), T = scene.num_frames();
@@ -72,10 +74,12 @@ void register_retarget(Registry& registry) {
                                "Solve joint angles (qpos, qvel) of every person's MuJoCo humanoid",
                                [o] { return run_retarget(*o); });
   cmd->add_option("scene", o->in, "Scene file (.npz)")->required();
-  cmd->add_option("--out", o->out, "Output scene file (.npz): the input plus qpos, qvel, "
-                                   "retarget_error_m and the humanoids")->required();
-  cmd->add_option("--iterations", o->iterations,
-                  "Damped least-squares steps per frame (default 3)")->check(CLI::Range(1, 100));
+  cmd->add_option("--out", o->out,
+                  "Output scene file (.npz): the input plus qpos, qvel, "
+                  "retarget_error_m and the humanoids")
+      ->required();
+  cmd->add_option("--iterations", o->iterations, "Damped least-squares steps per frame (default 3)")
+      ->check(CLI::Range(1, 100));
 }
 
 }  // namespace umf::cli

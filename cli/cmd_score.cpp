@@ -104,7 +104,8 @@ int run_score(const ScoreCommandOptions& o) {
     write_frames_csv(report, o.csv);
     std::printf("wrote %s\n", o.csv.c_str());
   }
-  if (!o.out.empty()) write_scene_and_report(o.out, corrected_scene(scene, sim, *report.physics, in));
+  if (!o.out.empty())
+    write_scene_and_report(o.out, corrected_scene(scene, sim, *report.physics, in));
   return kExitOk;
 }
 

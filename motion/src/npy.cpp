@@ -259,8 +259,8 @@ Header parse_header(std::string_view text, const std::string& name) {
   h.shape = parse_shape(dict.at("shape"), name);
   const std::optional<int64_t> size = checked_size(h.shape);
   if (!size)
-    fail(name, "shape " + npy_shape_text(h.shape) + " has more than " + std::to_string(kMaxElements) +
-                   " elements");
+    fail(name, "shape " + npy_shape_text(h.shape) + " has more than " +
+                   std::to_string(kMaxElements) + " elements");
   h.size = *size;
   return h;
 }

@@ -30,11 +30,11 @@ constexpr double kClavicleRadius = 0.05;
 constexpr double kHandHalf[3] = {0.04, 0.015, 0.07};  // across, thickness, along the forearm
 constexpr double kHeelBack = 0.05;                    // heel behind the ankle
 constexpr double kFootHalfWidth = 0.05;
-constexpr double kToeLength = 0.06;                   // toe box beyond the toe joint
+constexpr double kToeLength = 0.06;  // toe box beyond the toe joint
 constexpr double kToeHeight = 0.03;
-constexpr double kShinSoleClearance = 0.01;           // shin capsule's end above the sole
-constexpr double kComMargin = 0.05;                   // rest centre of mass inside the feet by this
-constexpr double kSelfContactMargin = 0.01;           // own bodies closer than this at rest: excluded
+constexpr double kShinSoleClearance = 0.01;  // shin capsule's end above the sole
+constexpr double kComMargin = 0.05;          // rest centre of mass inside the feet by this
+constexpr double kSelfContactMargin = 0.01;  // own bodies closer than this at rest: excluded
 
 double capsule_radius(const char* name) {
   for (const BodyCapsule& c : kBodyCapsules)
@@ -45,15 +45,15 @@ double capsule_radius(const char* name) {
 enum class GeomType { kSphere, kCapsule, kBox };
 
 struct GeomSpec {
-  std::string name;         // without prefix
+  std::string name;  // without prefix
   GeomType type = GeomType::kSphere;
-  Vector3d a = Vector3d::Zero();  // sphere / box centre, capsule start (body frame, m)
-  Vector3d b = Vector3d::Zero();  // capsule end (body frame, m)
-  double radius = 0.0;            // sphere / capsule radius, m
-  Vector3d half = Vector3d::Zero();  // box half sizes in the box frame, m
+  Vector3d a = Vector3d::Zero();            // sphere / box centre, capsule start (body frame, m)
+  Vector3d b = Vector3d::Zero();            // capsule end (body frame, m)
+  double radius = 0.0;                      // sphere / capsule radius, m
+  Vector3d half = Vector3d::Zero();         // box half sizes in the box frame, m
   Quaterniond q = Quaterniond::Identity();  // box frame in the body frame
-  std::string part;         // density group
-  std::string material;     // without prefix
+  std::string part;                         // density group
+  std::string material;                     // without prefix
 };
 
 // The geometry of joint j's body (body frame: origin at joint j, axes of W at rest).
@@ -65,7 +65,7 @@ std::vector<GeomSpec> body_geoms(const Skeleton& sk, const std::array<Vector3d, 
   const auto& o = sk.offsets;
   const std::string side = std::string_view(kJointNames[j]).starts_with("left_")    ? "left_"
                            : std::string_view(kJointNames[j]).starts_with("right_") ? "right_"
-                                                                                   : "";
+                                                                                    : "";
   const bool left = side == "left_";
   auto capsule = [&](const std::string& name, int child, double r, const char* part,
                      const char* material) {
@@ -87,7 +87,8 @@ std::vector<GeomSpec> body_geoms(const Skeleton& sk, const std::array<Vector3d, 
     return s;
   };
   // foot frame: the horizontal direction ankle -> toe joint, and the sole below the ankle
-  const Vector3d f = (j == kLeftAnkle || j == kRightAnkle) ? o[j == kLeftAnkle ? kLeftFoot : kRightFoot]
+  const Vector3d f = (j == kLeftAnkle || j == kRightAnkle)
+                         ? o[j == kLeftAnkle ? kLeftFoot : kRightFoot]
                      : (j == kLeftFoot || j == kRightFoot) ? o[j]
                                                            : Vector3d::Zero();
   const Vector3d f_h(f.x(), f.y(), 0.0);
@@ -146,8 +147,8 @@ std::vector<GeomSpec> body_geoms(const Skeleton& sk, const std::array<Vector3d, 
       // knee to ankle; where the ankle sits lower over the sole than the shin's radius (a flat
       // foot of the data can have it 4-5 cm up), the capsule ends higher up the bone so that
       // its round end stays kShinSoleClearance above the sole
-      GeomSpec shin = capsule(side + "shin", ankle, capsule_radius((side + "shin").c_str()),
-                              "legs", "legs");
+      GeomSpec shin =
+          capsule(side + "shin", ankle, capsule_radius((side + "shin").c_str()), "legs", "legs");
       const double bottom_z = p[j].z() + shin.b.z() - shin.radius;
       const double lowest_ok = sole_z + kShinSoleClearance * g;
       if (bottom_z < lowest_ok && shin.b.z() < -1e-9)
@@ -230,25 +231,45 @@ std::string vec(const Vector3d& v) { return num(v.x()) + " " + num(v.y()) + " " 
 
 const char* joint_group(int j) {
   switch (j) {
-    case kSpine1: case kSpine2: case kSpine3: return "spine";
-    case kNeck: return "neck";
-    case kHead: return "head";
-    case kLeftCollar: case kRightCollar: return "collar";
-    case kLeftShoulder: case kRightShoulder: return "shoulder";
-    case kLeftElbow: case kRightElbow: return "elbow";
-    case kLeftWrist: case kRightWrist: return "wrist";
-    case kLeftHip: case kRightHip: return "hip";
-    case kLeftKnee: case kRightKnee: return "knee";
-    case kLeftAnkle: case kRightAnkle: return "ankle";
-    default: return "toe";
+    case kSpine1:
+    case kSpine2:
+    case kSpine3:
+      return "spine";
+    case kNeck:
+      return "neck";
+    case kHead:
+      return "head";
+    case kLeftCollar:
+    case kRightCollar:
+      return "collar";
+    case kLeftShoulder:
+    case kRightShoulder:
+      return "shoulder";
+    case kLeftElbow:
+    case kRightElbow:
+      return "elbow";
+    case kLeftWrist:
+    case kRightWrist:
+      return "wrist";
+    case kLeftHip:
+    case kRightHip:
+      return "hip";
+    case kLeftKnee:
+    case kRightKnee:
+      return "knee";
+    case kLeftAnkle:
+    case kRightAnkle:
+      return "ankle";
+    default:
+      return "toe";
   }
 }
 
 void check_skeleton(const Skeleton& sk) {
   for (int j = 0; j < kNumJoints; ++j) {
     if (!sk.offsets[j].allFinite())
-      fail("humanoid", std::string("skeleton offset of ") + std::string(kJointNames[j]) +
-                           " is not finite");
+      fail("humanoid",
+           std::string("skeleton offset of ") + std::string(kJointNames[j]) + " is not finite");
     if (j == kPelvis) continue;
     const double len = sk.offsets[j].norm();
     if (len < kMinBone_m)
@@ -276,7 +297,7 @@ double skeleton_size(const Skeleton& sk) {
 }
 
 struct Layout {
-  std::array<Vector3d, kNumJoints> p_rest;            // rest positions, pelvis at the origin
+  std::array<Vector3d, kNumJoints> p_rest;  // rest positions, pelvis at the origin
   std::array<std::vector<GeomSpec>, kNumJoints> geoms;
   double pelvis_height = 0.0;
   double stature = 0.0;
@@ -294,7 +315,8 @@ Vector3d rest_com(const Layout& l, const std::map<std::string, double>& density)
       if (s.type == GeomType::kSphere) {
         volume = 4.0 / 3.0 * pi * std::pow(s.radius, 3);
       } else if (s.type == GeomType::kCapsule) {
-        volume = pi * s.radius * s.radius * (s.b - s.a).norm() + 4.0 / 3.0 * pi * std::pow(s.radius, 3);
+        volume =
+            pi * s.radius * s.radius * (s.b - s.a).norm() + 4.0 / 3.0 * pi * std::pow(s.radius, 3);
         c = l.p_rest[j] + (s.a + s.b) / 2.0;
       } else {
         volume = 8.0 * s.half.prod();
@@ -316,7 +338,8 @@ Layout layout(const Skeleton& sk, double g, double toe_height_m,
   l.p_rest = fk_frame(sk, rest);
   // one sole plane for both feet, below the lowest foot joint
   double sole_z = l.p_rest[kLeftAnkle].z();
-  for (int j : {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot}) sole_z = std::min(sole_z, l.p_rest[j].z());
+  for (int j : {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot})
+    sole_z = std::min(sole_z, l.p_rest[j].z());
   sole_z -= toe_height_m;
   double heel_back = kHeelBack * g, toe_length = kToeLength * g;
   for (int j = 0; j < kNumJoints; ++j)
@@ -338,8 +361,8 @@ Layout layout(const Skeleton& sk, double g, double toe_height_m,
     for (const GeomSpec& s : l.geoms[j]) lowest = std::min(lowest, geom_lowest_z(s, l.p_rest[j]));
   }
   l.pelvis_height = -lowest;
-  l.stature = l.pelvis_height + l.p_rest[kNeck].z() + sk.offsets[kHead].norm() +
-              capsule_radius("head") * g;
+  l.stature =
+      l.pelvis_height + l.p_rest[kNeck].z() + sk.offsets[kHead].norm() + capsule_radius("head") * g;
   return l;
 }
 
@@ -357,10 +380,10 @@ std::string body_xml(const Layout& l, const Skeleton& sk, const HumanoidTemplate
     const auto& gains = t.gains.at(joint_group(j));
     for (const Hinge& h : humanoid_hinges()) {
       if (h.joint != j) continue;
-      x << pad << "  <joint name=\"" << hinge_name(h, P) << "\" type=\"hinge\" pos=\"0 0 0\" axis=\""
-        << vec(Vector3d::Unit(h.axis)) << "\" limited=\"true\" range=\"" << num(h.lo_rad) << " "
-        << num(h.hi_rad) << "\" damping=\"" << num(gains.kd) << "\" armature=\""
-        << num(gains.armature) << "\"/>\n";
+      x << pad << "  <joint name=\"" << hinge_name(h, P)
+        << "\" type=\"hinge\" pos=\"0 0 0\" axis=\"" << vec(Vector3d::Unit(h.axis))
+        << "\" limited=\"true\" range=\"" << num(h.lo_rad) << " " << num(h.hi_rad)
+        << "\" damping=\"" << num(gains.kd) << "\" armature=\"" << num(gains.armature) << "\"/>\n";
     }
   }
   for (const GeomSpec& s : l.geoms[j]) {
@@ -371,9 +394,8 @@ std::string body_xml(const Layout& l, const Skeleton& sk, const HumanoidTemplate
       x << "type=\"capsule\" fromto=\"" << vec(s.a) << " " << vec(s.b) << "\" size=\""
         << num(s.radius) << "\"";
     else
-      x << "type=\"box\" pos=\"" << vec(s.a) << "\" quat=\"" << num(s.q.w()) << " "
-        << num(s.q.x()) << " " << num(s.q.y()) << " " << num(s.q.z()) << "\" size=\""
-        << vec(s.half) << "\"";
+      x << "type=\"box\" pos=\"" << vec(s.a) << "\" quat=\"" << num(s.q.w()) << " " << num(s.q.x())
+        << " " << num(s.q.y()) << " " << num(s.q.z()) << "\" size=\"" << vec(s.half) << "\"";
     x << " density=\"" << num(t.density.at(s.part)) << "\" material=\"" << P << s.material
       << "\"/>\n";
   }
@@ -393,8 +415,8 @@ std::string contact_xml(const Layout& l, const std::string& P, double g) {
       for (const GeomSpec& ga : l.geoms[a])
         for (const GeomSpec& gb : l.geoms[b]) {
           const Hull ha = geom_hull(ga, l.p_rest[a]), hb = geom_hull(gb, l.p_rest[b]);
-          clearance = std::min(clearance,
-                               segment_segment_distance(ha.a, ha.b, hb.a, hb.b) - ha.r - hb.r);
+          clearance =
+              std::min(clearance, segment_segment_distance(ha.a, ha.b, hb.a, hb.b) - ha.r - hb.r);
         }
       if (clearance < kSelfContactMargin * g)
         x << "  <exclude body1=\"" << P << kJointNames[a] << "\" body2=\"" << P << kJointNames[b]
@@ -449,7 +471,8 @@ FootShape estimate_foot_shape(const Motion& motion) {
   const int64_t T = motion.num_frames();
   if (T < 2) return shape;
   std::vector<double> pitches, toe_heights;
-  for (const auto& [ankle, toe] : {std::pair{kLeftAnkle, kLeftFoot}, std::pair{kRightAnkle, kRightFoot}}) {
+  for (const auto& [ankle, toe] :
+       {std::pair{kLeftAnkle, kLeftFoot}, std::pair{kRightAnkle, kRightFoot}}) {
     double toe_lowest = std::numeric_limits<double>::infinity(), ankle_lowest = toe_lowest;
     for (int64_t t = 0; t < T; ++t) {
       toe_lowest = std::min(toe_lowest, motion.joint_d(t, toe).z());
@@ -484,8 +507,8 @@ Humanoid humanoid_build(const Skeleton& skeleton, const HumanoidOptions& options
   if (options.height_m != 0.0 &&
       !(std::isfinite(options.height_m) && options.height_m >= kMinHeight_m &&
         options.height_m <= kMaxHeight_m))
-    fail("humanoid", "height " + num(options.height_m) + " m outside [" + num(kMinHeight_m) +
-                         ", " + num(kMaxHeight_m) + "] m");
+    fail("humanoid", "height " + num(options.height_m) + " m outside [" + num(kMinHeight_m) + ", " +
+                         num(kMaxHeight_m) + "] m");
   const HumanoidTemplate t = retarget_detail::template_read(template_dir);
 
   // geometry scale from the skeleton's size; then scale everything to the stature asked for
@@ -516,7 +539,8 @@ Humanoid humanoid_build(const Skeleton& skeleton, const HumanoidOptions& options
   }
   h.stature_m = l.stature;
   h.pelvis_height_m = l.pelvis_height;
-  for (int j = 0; j < kNumJoints; ++j) h.p_rest_W[j] = l.p_rest[j] + Vector3d(0, 0, l.pelvis_height);
+  for (int j = 0; j < kNumJoints; ++j)
+    h.p_rest_W[j] = l.p_rest[j] + Vector3d(0, 0, l.pelvis_height);
 
   const std::string& P = options.prefix;
   h.parts.defaults = retarget_detail::with_prefix(t.defaults_xml, P);
@@ -543,7 +567,8 @@ Humanoid humanoid_build(const Skeleton& skeleton, const HumanoidOptions& options
     x << "    <light name=\"light\" pos=\"0 0 5\" dir=\"0 0 -1\" directional=\"true\"/>\n"
          "    <geom name=\"floor\" type=\"plane\" size=\"20 20 0.1\" material=\"floor_grid\"/>\n";
   x << indent(h.parts.body, 4) << "  </worldbody>\n";
-  if (!h.parts.contact.empty()) x << "  <contact>\n" << indent(h.parts.contact, 2) << "  </contact>\n";
+  if (!h.parts.contact.empty())
+    x << "  <contact>\n" << indent(h.parts.contact, 2) << "  </contact>\n";
   x << "  <actuator>\n" << indent(h.parts.actuators, 2) << "  </actuator>\n";
   x << "</mujoco>\n";
   h.mjcf = x.str();

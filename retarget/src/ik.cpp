@@ -52,11 +52,11 @@ struct Solver {
   MjDataPtr data;
   const Skeleton* skeleton = nullptr;
   RetargetOptions options;
-  std::array<int, kNumJoints> site;          // site id of umf joint j
+  std::array<int, kNumJoints> site;                    // site id of umf joint j
   std::array<std::vector<int>, kNumJoints> site_dofs;  // dofs that move site j (ascending)
-  VecV prefer_zero = VecV::Zero();           // per dof weight of q^2 (hinges only)
+  VecV prefer_zero = VecV::Zero();                     // per dof weight of q^2 (hinges only)
   std::array<Limb, 4> limb = limbs();
-  std::array<double, 4> tau_prev{};          // previous frame's twist of each limb's upper joint
+  std::array<double, 4> tau_prev{};  // previous frame's twist of each limb's upper joint
   std::vector<double> jac = std::vector<double>(3 * kNv);
 
   // Hinge h is qpos 7 + h, dof 6 + h; its limits.
@@ -70,7 +70,8 @@ void solver_init(Solver& s) {
     s.site[j] = mj_id(m, mjOBJ_SITE, s.options.prefix + std::string(kJointNames[j]));
     const int body = m.site_bodyid[s.site[j]];
     std::vector<int> dofs;
-    for (int dof = m.body_dofadr[body] + m.body_dofnum[body] - 1; dof >= 0; dof = m.dof_parentid[dof])
+    for (int dof = m.body_dofadr[body] + m.body_dofnum[body] - 1; dof >= 0;
+         dof = m.dof_parentid[dof])
       dofs.push_back(dof);
     std::reverse(dofs.begin(), dofs.end());
     s.site_dofs[j] = std::move(dofs);
@@ -83,7 +84,8 @@ void solver_init(Solver& s) {
     const int axis = hinges[h].axis;
     const bool knee = name.ends_with("knee"), elbow = name.ends_with("elbow");
     const bool leaf = name.ends_with("wrist") || name == "head" || name.ends_with("foot");
-    const bool z_twist = (name.starts_with("spine") && name != "spine3") || name.ends_with("collar");
+    const bool z_twist =
+        (name.starts_with("spine") && name != "spine3") || name.ends_with("collar");
     const bool x_twist = name.ends_with("ankle") || name == "neck";
     if (((knee || elbow) && axis != 1) || leaf || (z_twist && axis == 2) || (x_twist && axis == 0))
       s.prefer_zero[kFreeJointQvel + h] = s.options.prefer_zero;
@@ -280,7 +282,8 @@ HumanoidRecipe recipe_from_json(const nlohmann::json& j, const std::string& wher
 }
 
 RetargetResult retarget_motion(const Motion& motion, const RetargetOptions& options,
-                               const std::filesystem::path& template_dir, const std::string& where) {
+                               const std::filesystem::path& template_dir,
+                               const std::string& where) {
   motion_validate(motion, where);
   const int64_t T = motion.num_frames();
   RetargetResult res;
@@ -387,8 +390,8 @@ std::vector<RetargetResult> retarget_scene(const Scene& scene, const RetargetOpt
   for (int i = 0; i < scene.num_people(); ++i) {
     RetargetOptions o = options;
     o.prefix = std::string("p").append(std::to_string(i)).append("_");
-    out.push_back(retarget_motion(scene.people[i], o, template_dir,
-                                  where + " person " + std::to_string(i)));
+    out.push_back(
+        retarget_motion(scene.people[i], o, template_dir, where + " person " + std::to_string(i)));
   }
   return out;
 }

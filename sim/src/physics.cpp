@@ -51,8 +51,7 @@ void check_inputs(const SimScene& scene, const std::vector<std::vector<double>>&
   if (!(o.timestep_s > 0.0) || o.timestep_s > 0.05 || !std::isfinite(o.timestep_s))
     fail(where, "physics timestep must lie in (0, 0.05] s");
   if (!(o.fail_distance_m > 0.0)) fail(where, "failure distance must be positive");
-  if (!(o.residual_window_s >= 0.0) || !(o.support_height_m >= 0.0) ||
-      !(o.residual_free_m >= 0.0))
+  if (!(o.residual_window_s >= 0.0) || !(o.support_height_m >= 0.0) || !(o.residual_free_m >= 0.0))
     fail(where, "residual window, free radius and support height must not be negative");
   if (!(o.residual_kp_per_kg >= 0.0 && o.residual_kd_per_kg >= 0.0 &&
         o.residual_rot_kp_per_kg >= 0.0 && o.residual_rot_kd_per_kg >= 0.0))

@@ -115,8 +115,11 @@ nlohmann::ordered_json scene_json(const PlausibilityReport& r) {
   j["interperson_mean_depth_mm"] = s.interperson_mean_depth_mm;
   nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
   for (const InterpersonPair& p : s.pairs)
-    pairs.push_back({{"person_a", p.person_a}, {"body_a", p.body_a}, {"person_b", p.person_b},
-                     {"body_b", p.body_b}, {"frames", p.frames},
+    pairs.push_back({{"person_a", p.person_a},
+                     {"body_a", p.body_a},
+                     {"person_b", p.person_b},
+                     {"body_b", p.body_b},
+                     {"frames", p.frames},
                      {"max_depth_mm", 1e3 * p.max_depth_m}});
   j["interperson_pairs"] = std::move(pairs);
   if (r.physics) j["interperson_force_peak_n"] = r.physics->interperson_force_peak_n;
@@ -126,8 +129,7 @@ nlohmann::ordered_json scene_json(const PlausibilityReport& r) {
 }  // namespace
 
 PlausibilityReport make_report(const std::string& file, KinematicScore kinematic,
-                               std::optional<PhysicsResult> physics,
-                               const ReportThresholds& th) {
+                               std::optional<PhysicsResult> physics, const ReportThresholds& th) {
   PlausibilityReport r;
   r.file = file;
   r.kinematic = std::move(kinematic);
@@ -140,8 +142,7 @@ PlausibilityReport make_report(const std::string& file, KinematicScore kinematic
     add_check(r, "skate_ratio", p, k.skate_ratio, th.skate_ratio);
     add_check(r, "jitter", p, k.jitter, th.jitter);
     r.checks.push_back({"balance_outside_ratio", p, k.balance_outside_ratio, 1.0, true, false});
-    add_check(r, "self_penetration_ratio", p, k.self_penetration_ratio,
-              th.self_penetration_ratio);
+    add_check(r, "self_penetration_ratio", p, k.self_penetration_ratio, th.self_penetration_ratio);
     if (k.has_reference)
       add_check(r, "retarget_error_mm", p, k.retarget_error_mm, th.retarget_error_mm);
   }
@@ -163,9 +164,12 @@ nlohmann::ordered_json report_json(const PlausibilityReport& r) {
   j["scene"] = scene_json(r);
   nlohmann::ordered_json checks = nlohmann::ordered_json::array();
   for (const ReportCheck& c : r.checks)
-    checks.push_back({{"name", c.name}, {"person", c.person}, {"value", c.value},
+    checks.push_back({{"name", c.name},
+                      {"person", c.person},
+                      {"value", c.value},
                       {"threshold", c.counts ? nlohmann::ordered_json(c.threshold) : nullptr},
-                      {"pass", c.pass}, {"judged", c.counts}});
+                      {"pass", c.pass},
+                      {"judged", c.counts}});
   j["checks"] = std::move(checks);
   j["verdict"] = r.plausible ? "plausible" : "implausible";
   j["failed"] = r.failed;
@@ -181,9 +185,10 @@ std::string report_table(const PlausibilityReport& r) {
   for (const ReportCheck& c : r.checks) {
     const std::string who = c.person >= 0 ? std::to_string(c.person) : "scene";
     std::snprintf(line, sizeof(line), "%-32s %-7s %12s %12s  %s\n", c.name.c_str(), who.c_str(),
-                  fmt(c.value, 4).c_str(),
-                  c.counts ? ("<= " + fmt(c.threshold, 4)).c_str() : "-",
-                  !c.counts ? "info" : c.pass ? "pass" : "FAIL");
+                  fmt(c.value, 4).c_str(), c.counts ? ("<= " + fmt(c.threshold, 4)).c_str() : "-",
+                  !c.counts ? "info"
+                  : c.pass  ? "pass"
+                            : "FAIL");
     s << line;
   }
   s << "verdict: " << (r.plausible ? "plausible" : "implausible");

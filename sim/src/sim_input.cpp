@@ -64,8 +64,8 @@ SimInput sim_input_from_scene(const Scene& scene, const std::filesystem::path& t
   const bool have_recipes = recipes != scene.extra_meta.end() && recipes->is_array() &&
                             static_cast<int>(recipes->size()) == scene.num_people();
   for (int i = 0; i < scene.num_people(); ++i) {
-    HumanoidRecipe recipe = have_recipes ? recipe_from_json((*recipes)[i], where)
-                                         : retarget_recipe(scene.people[i]);
+    HumanoidRecipe recipe =
+        have_recipes ? recipe_from_json((*recipes)[i], where) : retarget_recipe(scene.people[i]);
     Humanoid h = humanoid_from_recipe(recipe, person_prefix(i), template_dir, where);
     in.recipes.push_back(std::move(recipe));
     const nlohmann::json& mjcf = (*stored)[i];

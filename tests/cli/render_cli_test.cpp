@@ -25,26 +25,18 @@ using test::RunResult;
 
 // dir/cut.npz (imported) and dir/cut_q.npz (retargeted).
 void import_and_retarget(const fs::path& dir) {
-  RunResult r =
-      run_umf("import bvh " + test::cmu_bvh_cut(dir, 12).string() + " --out " + (dir / "cut.npz").string(), dir);
+  RunResult r = run_umf(
+      "import bvh " + test::cmu_bvh_cut(dir, 12).string() + " --out " + (dir / "cut.npz").string(),
+      dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = run_umf("retarget " + (dir / "cut.npz").string() + " --out " + (dir / "cut_q.npz").string(),
               dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
 }
 
-std::string shell(const std::string& command) {
-  FILE* p = ::popen(command.c_str(), "r");
-  std::string out;
-  char buffer[4096];
-  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
-  ::pclose(p);
-  return out;
-}
-
 // "width,height,frames" of a video's (or still's) first stream, as ffprobe decodes it.
 std::string probe(const fs::path& file) {
-  return shell(
+  return test::shell_output(
       "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
       "stream=width,height,nb_read_frames -of csv=p=0 " +
       file.string() + " 2>&1");

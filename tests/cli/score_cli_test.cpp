@@ -50,8 +50,8 @@ TEST(ScoreCliTest, KinematicReportJsonAndCsv) {
                           "balance_outside_ratio", "retarget_error_mm"})
     EXPECT_TRUE(j["persons"][0][key].is_number()) << key;
   EXPECT_FALSE(j["persons"][0].contains("physics"));
-  for (const char* key : {"interperson_contact_ratio", "interperson_max_depth_mm",
-                          "interperson_mean_depth_mm"})
+  for (const char* key :
+       {"interperson_contact_ratio", "interperson_max_depth_mm", "interperson_mean_depth_mm"})
     EXPECT_TRUE(j["scene"][key].is_number()) << key;
   EXPECT_EQ(j["verdict"], "plausible");
   EXPECT_TRUE(j["failed"].empty());
@@ -69,8 +69,8 @@ TEST(ScoreCliTest, KinematicReportJsonAndCsv) {
 TEST(ScoreCliTest, PhysicsAssistedUnassistedAndCorrectedScene) {
   const fs::path dir = test::scratch_dir();
   const fs::path cut = imported_cut(dir);
-  RunResult r = run_umf("score " + cut.string() + " --physics --json " +
-                            (dir / "a.json").string() + " --out " + (dir / "phys.npz").string(),
+  RunResult r = run_umf("score " + cut.string() + " --physics --json " + (dir / "a.json").string() +
+                            " --out " + (dir / "phys.npz").string(),
                         dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json a = read_json(dir / "a.json")["persons"][0]["physics"];
@@ -93,9 +93,8 @@ TEST(ScoreCliTest, PhysicsAssistedUnassistedAndCorrectedScene) {
   EXPECT_THAT(r.out, Not(HasSubstr("retargeted")));
   EXPECT_THAT(r.err, Not(HasSubstr("warning")));
 
-  r = run_umf("score " + cut.string() + " --physics --unassisted --json " +
-                  (dir / "u.json").string(),
-              dir);
+  r = run_umf(
+      "score " + cut.string() + " --physics --unassisted --json " + (dir / "u.json").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json u = read_json(dir / "u.json")["persons"][0]["physics"];
   EXPECT_TRUE(u["success"].is_boolean());
@@ -108,9 +107,8 @@ TEST(ScoreCliTest, FloatingSceneIsImplausible) {
   Scene scene = scene_read(imported_cut(dir));
   motion_shift_z(scene.people[0], 0.3f);
   scene_write(dir / "up.npz", scene);
-  const RunResult r = run_umf("score " + (dir / "up.npz").string() + " --physics --json " +
-                                  (dir / "r.json").string(),
-                              dir);
+  const RunResult r = run_umf(
+      "score " + (dir / "up.npz").string() + " --physics --json " + (dir / "r.json").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("verdict: implausible"));
   const nlohmann::json j = read_json(dir / "r.json");
@@ -125,9 +123,8 @@ TEST(ScoreCliTest, FloatingSceneIsImplausible) {
 
 TEST(ScoreCliTest, BadInputOneLineAndNothingWritten) {
   const fs::path dir = test::scratch_dir();
-  RunResult r = run_umf("score " + (dir / "missing.npz").string() + " --json " +
-                            (dir / "r.json").string(),
-                        dir);
+  RunResult r = run_umf(
+      "score " + (dir / "missing.npz").string() + " --json " + (dir / "r.json").string(), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("missing.npz"));
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;

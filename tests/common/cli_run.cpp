@@ -2,6 +2,7 @@
 
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -17,10 +18,20 @@ std::string slurp(const std::filesystem::path& path) {
   return s.str();
 }
 
+std::string shell_output(const std::string& command) {
+  FILE* p = ::popen(command.c_str(), "r");
+  std::string out;
+  if (p == nullptr) return out;
+  char buffer[4096];
+  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
+  ::pclose(p);
+  return out;
+}
+
 RunResult run_umf(const std::string& args, const std::filesystem::path& dir,
                   const std::string& env) {
-  const std::string cmd = env + (env.empty() ? "" : " ") + cli_path().string() + " " + args +
-                          " >" + (dir / "stdout").string() + " 2>" + (dir / "stderr").string();
+  const std::string cmd = env + (env.empty() ? "" : " ") + cli_path().string() + " " + args + " >" +
+                          (dir / "stdout").string() + " 2>" + (dir / "stderr").string();
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

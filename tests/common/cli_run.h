@@ -20,4 +20,7 @@ RunResult run_umf(const std::string& args, const std::filesystem::path& dir,
 // A whole file as bytes in a string ("" when it cannot be read).
 std::string slurp(const std::filesystem::path& path);
 
+// Runs a shell command (e.g. ffprobe) and returns its stdout.
+std::string shell_output(const std::string& command);
+
 }  // namespace umf::test

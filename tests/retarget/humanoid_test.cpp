@@ -52,11 +52,14 @@ double geom_lowest_z(const mjModel& m, const mjData& d, int g) {
   const double* R = d.geom_xmat + 9 * g;  // row-major
   const double z = d.geom_xpos[3 * g + 2];
   switch (m.geom_type[g]) {
-    case mjGEOM_SPHERE: return z - size[0];
-    case mjGEOM_CAPSULE: return z - std::abs(R[8]) * size[1] - size[0];
+    case mjGEOM_SPHERE:
+      return z - size[0];
+    case mjGEOM_CAPSULE:
+      return z - std::abs(R[8]) * size[1] - size[0];
     case mjGEOM_BOX:
       return z - std::abs(R[6]) * size[0] - std::abs(R[7]) * size[1] - std::abs(R[8]) * size[2];
-    default: return 1e9;  // the floor plane
+    default:
+      return 1e9;  // the floor plane
   }
 }
 
@@ -107,16 +110,28 @@ TEST(HumanoidTest, SitesBodiesJointsAndActuatorsCarryTheDocumentedNames) {
       EXPECT_EQ(m->actuator_trnid[2 * act], jnt);
     }
     // every name of the model carries the prefix
-    for (mjtObj type : {mjOBJ_BODY, mjOBJ_JOINT, mjOBJ_GEOM, mjOBJ_SITE, mjOBJ_ACTUATOR,
-                        mjOBJ_MATERIAL}) {
+    for (mjtObj type :
+         {mjOBJ_BODY, mjOBJ_JOINT, mjOBJ_GEOM, mjOBJ_SITE, mjOBJ_ACTUATOR, mjOBJ_MATERIAL}) {
       int count = 0;
       switch (type) {
-        case mjOBJ_BODY: count = m->nbody; break;
-        case mjOBJ_JOINT: count = m->njnt; break;
-        case mjOBJ_GEOM: count = m->ngeom; break;
-        case mjOBJ_SITE: count = m->nsite; break;
-        case mjOBJ_ACTUATOR: count = m->nu; break;
-        default: count = m->nmat; break;
+        case mjOBJ_BODY:
+          count = m->nbody;
+          break;
+        case mjOBJ_JOINT:
+          count = m->njnt;
+          break;
+        case mjOBJ_GEOM:
+          count = m->ngeom;
+          break;
+        case mjOBJ_SITE:
+          count = m->nsite;
+          break;
+        case mjOBJ_ACTUATOR:
+          count = m->nu;
+          break;
+        default:
+          count = m->nmat;
+          break;
       }
       for (int i = type == mjOBJ_BODY ? 1 : 0; i < count; ++i) {
         const char* name = mj_id2name(m.get(), type, i);
@@ -213,8 +228,8 @@ TEST(HumanoidTest, NoSelfContactAtRest) {
   mj_forward(m.get(), d.get());
   for (int c = 0; c < d->ncon; ++c) {
     const int b1 = m->geom_bodyid[d->contact[c].geom1], b2 = m->geom_bodyid[d->contact[c].geom2];
-    EXPECT_TRUE(b1 == 0 || b2 == 0) << mj_id2name(m.get(), mjOBJ_GEOM, d->contact[c].geom1)
-                                    << " - " << mj_id2name(m.get(), mjOBJ_GEOM, d->contact[c].geom2);
+    EXPECT_TRUE(b1 == 0 || b2 == 0) << mj_id2name(m.get(), mjOBJ_GEOM, d->contact[c].geom1) << " - "
+                                    << mj_id2name(m.get(), mjOBJ_GEOM, d->contact[c].geom2);
   }
 }
 
@@ -266,12 +281,12 @@ TEST(HumanoidTest, PrefixedPartsComposeIntoOneScene) {
     return body;
   };
   const std::string xml = "<mujoco><compiler angle=\"radian\"/><default>" + a.parts.defaults +
-                          b.parts.defaults + "</default><asset>" + a.parts.assets +
-                          b.parts.assets + "</asset><worldbody><geom name=\"floor\" "
-                          "type=\"plane\" size=\"10 10 0.1\"/>" + a.parts.body +
-                          shifted(b.parts.body, 1.0) + "</worldbody><contact>" + a.parts.contact +
-                          b.parts.contact + "</contact><actuator>" + a.parts.actuators +
-                          b.parts.actuators + "</actuator></mujoco>";
+                          b.parts.defaults + "</default><asset>" + a.parts.assets + b.parts.assets +
+                          "</asset><worldbody><geom name=\"floor\" "
+                          "type=\"plane\" size=\"10 10 0.1\"/>" +
+                          a.parts.body + shifted(b.parts.body, 1.0) + "</worldbody><contact>" +
+                          a.parts.contact + b.parts.contact + "</contact><actuator>" +
+                          a.parts.actuators + b.parts.actuators + "</actuator></mujoco>";
   const MjModelPtr m = mj_load_xml_text(xml, "two humanoids");
   EXPECT_EQ(m->nq, 2 * kHumanoidNq);
   EXPECT_EQ(m->nu, 2 * kNumHinges);

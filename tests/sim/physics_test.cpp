@@ -52,11 +52,12 @@ Retargeted standing(int64_t T, double fps) {
   HumanoidOptions o;
   o.prefix = "p0_";
   Retargeted r;
-  r.scene = build_sim_scene({humanoid_build(humanml3d_skeleton(true), o, template_dir())},
-                            flat_xml());
+  r.scene =
+      build_sim_scene({humanoid_build(humanml3d_skeleton(true), o, template_dir())}, flat_xml());
   const mjModel& m = *r.scene.model;
   r.qpos.assign(1, std::vector<double>(T * kHumanoidNq));
-  for (int64_t t = 0; t < T; ++t) std::copy_n(m.qpos0, kHumanoidNq, r.qpos[0].data() + t * kHumanoidNq);
+  for (int64_t t = 0; t < T; ++t)
+    std::copy_n(m.qpos0, kHumanoidNq, r.qpos[0].data() + t * kHumanoidNq);
   r.fps = fps;
   return r;
 }
@@ -71,11 +72,12 @@ void print(const char* what, const PhysicsResult& res) {
   std::printf("%s: residual up %.3f down %.3f horizontal %.3f, lift %.1f mm\n", what,
               s.residual_up_ratio, s.residual_down_ratio, s.residual_horizontal_ratio,
               1e3 * s.ground_lift_m);
-  std::printf("%s: residual %.3f (peak %.3f) body weights, torque %.1f N m, mpjpe %.1f mm "
-              "(max %.1f), success %d, survival %.2f s, %.3f s wall for %.2f s\n",
-              what, s.residual_force_ratio, s.residual_force_peak_ratio, s.residual_torque_mean_nm,
-              s.mpjpe_mm, s.mpjpe_max_mm, s.success, s.survival_s, res.wall_s,
-              (res.num_frames - 1) / res.fps);
+  std::printf(
+      "%s: residual %.3f (peak %.3f) body weights, torque %.1f N m, mpjpe %.1f mm "
+      "(max %.1f), success %d, survival %.2f s, %.3f s wall for %.2f s\n",
+      what, s.residual_force_ratio, s.residual_force_peak_ratio, s.residual_torque_mean_nm,
+      s.mpjpe_mm, s.mpjpe_max_mm, s.success, s.survival_s, res.wall_s,
+      (res.num_frames - 1) / res.fps);
 }
 
 TEST(PhysicsTest, StandingHeldUnassistedFiveSeconds) {
@@ -160,7 +162,8 @@ TEST(PhysicsTest, DeterministicAndWritesTheSimulatedTrajectory) {
   for (int k = 0; k < kHumanoidNq; ++k) EXPECT_NEAR(a.qpos[0][k], r.qpos[0][k], 1e-12) << k;
   // later frames: close to the reference, not equal to it (simulated)
   double moved = 0.0;
-  for (int k = 0; k < kHumanoidNq; ++k) moved += std::abs(a.qpos[0][30 * kHumanoidNq + k] - r.qpos[0][k]);
+  for (int k = 0; k < kHumanoidNq; ++k)
+    moved += std::abs(a.qpos[0][30 * kHumanoidNq + k] - r.qpos[0][k]);
   EXPECT_GT(moved, 0.0);
   EXPECT_LT(moved, 0.5);
 }
@@ -177,7 +180,8 @@ TEST(PhysicsTest, ContactForcesBetweenPersons) {
     std::vector<std::vector<double>> q(2, std::vector<double>(31 * kHumanoidNq));
     for (int i = 0; i < 2; ++i)
       for (int t = 0; t < 31; ++t) {
-        std::copy_n(m.qpos0 + scene.persons[i].qpos_adr, kHumanoidNq, q[i].data() + t * kHumanoidNq);
+        std::copy_n(m.qpos0 + scene.persons[i].qpos_adr, kHumanoidNq,
+                    q[i].data() + t * kHumanoidNq);
         q[i][t * kHumanoidNq + 1] = (i == 0 ? 0.5 : -0.5) * dy_m;
       }
     return simulate_tracking(scene, q, 30.0);
@@ -185,7 +189,8 @@ TEST(PhysicsTest, ContactForcesBetweenPersons) {
   const PhysicsResult apart = pair_at(1.0);
   EXPECT_EQ(apart.interperson_force_peak_n, 0.0);
   const PhysicsResult pressed = pair_at(0.25);  // shoulders and arms overlap
-  std::printf("two persons 0.25 m apart: peak contact force %.0f N\n", pressed.interperson_force_peak_n);
+  std::printf("two persons 0.25 m apart: peak contact force %.0f N\n",
+              pressed.interperson_force_peak_n);
   EXPECT_GT(pressed.interperson_force_peak_n, 10.0);
   EXPECT_GT(pressed.persons[0].contact_force_peak_n, 10.0);
   EXPECT_GT(pressed.persons[1].contact_force_peak_n, 10.0);
@@ -196,10 +201,12 @@ TEST(PhysicsTest, BadInputThrowsNamingIt) {
   EXPECT_EQ(test::error_of([&] { simulate_tracking(r.scene, {}, 30.0, {}, "x.npz"); }),
             "x.npz: 0 trajectories for 1 persons");
   std::vector<std::vector<double>> short_q = {std::vector<double>(69)};
-  EXPECT_NE(test::error_of([&] { simulate_tracking(r.scene, short_q, 30.0, {}, "x.npz"); })
-                .find("x.npz: person 0: qpos holds 69 values"),
+  EXPECT_NE(test::error_of([&] {
+              simulate_tracking(r.scene, short_q, 30.0, {}, "x.npz");
+            }).find("x.npz: person 0: qpos holds 69 values"),
             std::string::npos);
-  std::vector<std::vector<double>> one = {std::vector<double>(r.qpos[0].begin(), r.qpos[0].begin() + 70)};
+  std::vector<std::vector<double>> one = {
+      std::vector<double>(r.qpos[0].begin(), r.qpos[0].begin() + 70)};
   EXPECT_EQ(test::error_of([&] { simulate_tracking(r.scene, one, 30.0, {}, "x.npz"); }),
             "x.npz: physics needs at least 2 frames");
   std::vector<std::vector<double>> nan = r.qpos;

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 
+#include "cli_run.h"
 #include "errors.h"
 #include "test_paths.h"
 #include "umf/motion/importers.h"
@@ -57,16 +58,6 @@ std::unique_ptr<RetargetedClip> retargeted_clip(const fs::path& dir) {
   return r;
 }
 
-// Runs a shell command, returns its stdout.
-std::string shell(const std::string& command) {
-  FILE* p = ::popen(command.c_str(), "r");
-  std::string out;
-  char buffer[4096];
-  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
-  ::pclose(p);
-  return out;
-}
-
 // Pixels (of 3 bytes) where two images of equal size differ by more than 24 in a channel.
 int64_t differing_pixels(std::span<const uint8_t> a, std::span<const uint8_t> b) {
   int64_t n = 0;
@@ -94,9 +85,9 @@ TEST(RenderTest, ThreeFrameVideoOfARetargetedClipDecodesWithItsSizeAndFrameCount
     seen.push_back(done);
   });
   EXPECT_EQ(seen, (std::vector<int64_t>{1, 2, 3}));
-  EXPECT_EQ(shell("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                  "stream=width,height,nb_read_frames -of csv=p=0 " +
-                  out.string()),
+  EXPECT_EQ(test::shell_output("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                               "stream=width,height,nb_read_frames -of csv=p=0 " +
+                               out.string()),
             "640,480,3\n");
   for (const auto& entry : fs::directory_iterator(dir))  // no temporary left behind
     EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos) << entry.path();
@@ -112,7 +103,7 @@ TEST(RenderTest, PngStillDecodesToTheRenderedPixelsAndShowsThePerson) {
   const fs::path png = dir / "still.png";
   render_png(r->clip, o, 1, png);
   const std::string decoded =
-      shell("ffmpeg -v error -i " + png.string() + " -f rawvideo -pix_fmt rgb24 -");
+      test::shell_output("ffmpeg -v error -i " + png.string() + " -f rawvideo -pix_fmt rgb24 -");
   Renderer renderer(r->clip, o);
   const std::span<const uint8_t> frame = renderer.render_frame(1);
   ASSERT_EQ(decoded.size(), frame.size());
@@ -153,9 +144,9 @@ TEST(RenderTest, SkeletonOnlyClipsDrawEveryPersonInTheBareArena) {
   EXPECT_GT(differing_pixels(drawn, with), 200) << "follow and fixed cameras look alike";
   const fs::path out = dir / "skeletons.mp4";
   render_video(clip, o, out);
-  EXPECT_EQ(shell("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                  "stream=width,height,nb_read_frames -of csv=p=0 " +
-                  out.string()),
+  EXPECT_EQ(test::shell_output("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                               "stream=width,height,nb_read_frames -of csv=p=0 " +
+                               out.string()),
             "320,240,3\n");
 }
 
@@ -168,9 +159,9 @@ TEST(RenderTest, VideoFpsPicksTheNearestClipFrames) {
   o.video_fps = 60.0;
   const fs::path out = dir / "sixty.mp4";
   render_video(r->clip, o, out);
-  EXPECT_EQ(shell("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                  "stream=nb_read_frames -of csv=p=0 " +
-                  out.string()),
+  EXPECT_EQ(test::shell_output("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                               "stream=nb_read_frames -of csv=p=0 " +
+                               out.string()),
             "5\n");
 }
 

@@ -32,9 +32,9 @@
 
 namespace umf {
 
-inline constexpr double kMinHeight_m = 0.5;   // accepted statures
+inline constexpr double kMinHeight_m = 0.5;  // accepted statures
 inline constexpr double kMaxHeight_m = 2.5;
-inline constexpr double kMinBone_m = 0.001;   // shortest accepted bone (every bone but the root)
+inline constexpr double kMinBone_m = 0.001;  // shortest accepted bone (every bone but the root)
 
 struct HumanoidOptions {
   double height_m = 0.0;  // stature to scale to (see Humanoid::stature_m), metres; 0: keep the
@@ -69,8 +69,8 @@ inline constexpr double kDefaultToeHeight_m = 0.01;
 
 // Measures the foot shape of a motion on its flat-foot frames: a foot is flat where its toe joint
 // and its ankle both lie within 1 cm of their lowest heights in the clip and the toe moves
-// slower than 0.3 m/s; pitch = median asin((ankle z - toe z) / bone length), toe height = median toe z
-// (clamped to [0, 0.04] m; pitch to [0, 0.8] rad). Without planted frames (e.g. a single
+// slower than 0.3 m/s; pitch = median asin((ankle z - toe z) / bone length), toe height = median
+// toe z (clamped to [0, 0.04] m; pitch to [0, 0.8] rad). Without planted frames (e.g. a single
 // frame) planted_frames is 0 and the options should stay unset (the scaled defaults).
 FootShape estimate_foot_shape(const Motion& motion);
 
@@ -85,14 +85,14 @@ struct HumanoidXml {
 };
 
 struct Humanoid {
-  Skeleton skeleton;        // the skeleton the model was built for, after scaling (W, metres)
-  double scale = 1.0;       // geometry scale: 1 for the HumanML3D rest skeleton at scale 1
-  double stature_m = 0.0;   // sole to the top of the head with the head bone turned upright:
-                            // neck height at rest + |head bone| + head radius, metres
+  Skeleton skeleton;             // the skeleton the model was built for, after scaling (W, metres)
+  double scale = 1.0;            // geometry scale: 1 for the HumanML3D rest skeleton at scale 1
+  double stature_m = 0.0;        // sole to the top of the head with the head bone turned upright:
+                                 // neck height at rest + |head bone| + head radius, metres
   double pelvis_height_m = 0.0;  // pelvis z at qpos0 (root_z of qpos0), metres
   std::array<Eigen::Vector3d, kNumJoints> p_rest_W;  // joint (site) positions at qpos0, metres
   HumanoidXml parts;
-  std::string mjcf;         // the complete MJCF document (compiler angle="radian")
+  std::string mjcf;  // the complete MJCF document (compiler angle="radian")
 };
 
 // Builds the humanoid of a skeleton (offsets in W, e.g. skeleton_fit(motion) or

@@ -40,27 +40,27 @@
 namespace umf {
 
 struct RetargetOptions {
-  std::string prefix;            // name prefix of the humanoid ("p0_" ...; retarget_scene sets it)
-  int iterations = 3;            // DLS steps per warm-started frame
-  int first_iterations = 20;     // DLS steps for frame 0 and fallback solves
-  double damping = 1e-4;         // lambda, m^2 / rad^2 (Levenberg damping of every dof)
-  double smooth = 1e-5;          // weight of (q - q_prev)^2 per hinge, m^2 / rad^2
-  double prefer_zero = 2e-4;     // weight of q^2 on the hinges listed above, m^2 / rad^2
+  std::string prefix;         // name prefix of the humanoid ("p0_" ...; retarget_scene sets it)
+  int iterations = 3;         // DLS steps per warm-started frame
+  int first_iterations = 20;  // DLS steps for frame 0 and fallback solves
+  double damping = 1e-4;      // lambda, m^2 / rad^2 (Levenberg damping of every dof)
+  double smooth = 1e-5;       // weight of (q - q_prev)^2 per hinge, m^2 / rad^2
+  double prefer_zero = 2e-4;  // weight of q^2 on the hinges listed above, m^2 / rad^2
   double fallback_error_m = 0.02;  // re-solve from the analytic guess above this max site error
-  double warn_error_m = 0.02;    // warn when a frame's max error exceeds this with a hinge at a limit
+  double warn_error_m = 0.02;  // warn when a frame's max error exceeds this with a hinge at a limit
 };
 
 struct RetargetResult {
-  Humanoid humanoid;                     // the humanoid solved for (its mjcf is the model)
-  int64_t num_frames = 0;                // T
+  Humanoid humanoid;       // the humanoid solved for (its mjcf is the model)
+  int64_t num_frames = 0;  // T
   double fps = 0.0;
-  std::vector<double> qpos;              // (T, nq)
-  std::vector<double> qvel;              // (T, nv)
-  std::vector<double> error_m;           // (T, 22) |site - joint|, metres, umf joint order
-  std::vector<std::string> qpos_names;   // nq names (with prefix)
-  std::vector<std::string> qvel_names;   // nv names (with prefix)
-  std::vector<std::string> warnings;     // "frame 12: left_knee_x at its limit (error 31 mm)"
-  double mean_error_m = 0.0;             // over every frame and joint
+  std::vector<double> qpos;             // (T, nq)
+  std::vector<double> qvel;             // (T, nv)
+  std::vector<double> error_m;          // (T, 22) |site - joint|, metres, umf joint order
+  std::vector<std::string> qpos_names;  // nq names (with prefix)
+  std::vector<std::string> qvel_names;  // nv names (with prefix)
+  std::vector<std::string> warnings;    // "frame 12: left_knee_x at its limit (error 31 mm)"
+  double mean_error_m = 0.0;            // over every frame and joint
   double max_error_m = 0.0;
 };
 

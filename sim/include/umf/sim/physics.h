@@ -57,17 +57,17 @@
 namespace umf {
 
 struct PhysicsOptions {
-  double timestep_s = 1.0 / 450.0;     // requested step, seconds (adjusted to divide a frame)
-  bool assisted = true;                // residual wrench on every pelvis
-  double residual_kp_per_kg = 300.0;   // N/m per kg of body mass
-  double residual_kd_per_kg = 35.0;    // N s/m per kg
+  double timestep_s = 1.0 / 450.0;       // requested step, seconds (adjusted to divide a frame)
+  bool assisted = true;                  // residual wrench on every pelvis
+  double residual_kp_per_kg = 300.0;     // N/m per kg of body mass
+  double residual_kd_per_kg = 35.0;      // N s/m per kg
   double residual_rot_kp_per_kg = 60.0;  // N m/rad per kg
   double residual_rot_kd_per_kg = 6.0;   // N m s/rad per kg
-  double residual_free_m = 0.01;       // pelvis drift the residual lets go (see below), metres
-  double support_height_m = 0.03;      // reference foot-box corners below this carry the weight
-  double fail_distance_m = 0.5;        // mean site distance to the reference that is a failure
-  bool align_to_ground = true;         // lift a reference whose standing feet sink (see below)
-  double residual_window_s = 0.2;      // the residual's figures average it over this window
+  double residual_free_m = 0.01;         // pelvis drift the residual lets go (see below), metres
+  double support_height_m = 0.03;        // reference foot-box corners below this carry the weight
+  double fail_distance_m = 0.5;          // mean site distance to the reference that is a failure
+  bool align_to_ground = true;           // lift a reference whose standing feet sink (see below)
+  double residual_window_s = 0.2;        // the residual's figures average it over this window
 };
 
 struct PersonPhysicsScore {
@@ -80,28 +80,28 @@ struct PersonPhysicsScore {
   double residual_horizontal_ratio = 0.0;  // mean |F_xy| / (m g): pushing along the ground
   double residual_torque_mean_nm = 0.0;    // mean |tau_residual|, N m
   double residual_torque_peak_nm = 0.0;    // max over frames of the frame's mean, N m
-  double mpjpe_mm = 0.0;         // mean site distance to the reference's sites over the frames
-                                 // before failure (all frames on success), mm
-  double mpjpe_max_mm = 0.0;     // max over those frames of the frame's mean, mm
-  bool success = true;           // never failed
-  double survival_s = 0.0;       // time of the first failure (the clip's duration on success)
+  double mpjpe_mm = 0.0;              // mean site distance to the reference's sites over the frames
+                                      // before failure (all frames on success), mm
+  double mpjpe_max_mm = 0.0;          // max over those frames of the frame's mean, mm
+  bool success = true;                // never failed
+  double survival_s = 0.0;            // time of the first failure (the clip's duration on success)
   double contact_force_peak_n = 0.0;  // peak normal force from other persons, N
   std::vector<double> residual_force_n;  // (T) frame-mean |F_residual|, N
   std::vector<double> tracking_error_m;  // (T) mean site distance at each frame, m
 };
 
 struct PhysicsResult {
-  int64_t num_frames = 0;                  // T
+  int64_t num_frames = 0;  // T
   double fps = 0.0;
-  double timestep_s = 0.0;                 // the step used
+  double timestep_s = 0.0;  // the step used
   int steps_per_frame = 0;
   bool assisted = true;
   std::vector<PersonPhysicsScore> persons;
-  double interperson_force_peak_n = 0.0;   // peak summed normal force of any person pair, N
-  std::vector<double> interperson_force_n; // (T) frame max of the summed pair forces, N
-  std::vector<std::vector<double>> qpos;   // N x (T * 70): the simulated trajectory at the frames
-  std::vector<std::vector<double>> qvel;   // N x (T * 69)
-  double wall_s = 0.0;                     // time spent simulating (steps only), seconds
+  double interperson_force_peak_n = 0.0;    // peak summed normal force of any person pair, N
+  std::vector<double> interperson_force_n;  // (T) frame max of the summed pair forces, N
+  std::vector<std::vector<double>> qpos;    // N x (T * 70): the simulated trajectory at the frames
+  std::vector<std::vector<double>> qvel;    // N x (T * 69)
+  double wall_s = 0.0;                      // time spent simulating (steps only), seconds
 };
 
 // Simulates every person of `scene` tracking qpos_ref[i] (T * 70 per person, retarget layout) at

@@ -23,33 +23,33 @@
 namespace umf {
 
 struct ReportThresholds {
-  double penetration_mm = 20.0;         // mean depth of the lowest body point under the ground
-  double float_mm = 40.0;               // mean height of the lowest body point over the ground
-  double skate_ratio = 0.10;            // GMD foot-skating ratio
-  double jitter = 600.0;                // mean jerk, m/s^3
-  double self_penetration_ratio = 0.2;  // frames with a body through a non-adjacent own body
-  double retarget_error_mm = 30.0;      // mean site-to-joint distance
-  double interperson_max_depth_mm = 60.0;   // deepest body of one person inside another's
-  double residual_force_ratio = 0.40;   // physics: mean residual force / body weight
-  double mpjpe_mm = 50.0;               // physics: tracking error
+  double penetration_mm = 20.0;            // mean depth of the lowest body point under the ground
+  double float_mm = 40.0;                  // mean height of the lowest body point over the ground
+  double skate_ratio = 0.10;               // GMD foot-skating ratio
+  double jitter = 600.0;                   // mean jerk, m/s^3
+  double self_penetration_ratio = 0.2;     // frames with a body through a non-adjacent own body
+  double retarget_error_mm = 30.0;         // mean site-to-joint distance
+  double interperson_max_depth_mm = 60.0;  // deepest body of one person inside another's
+  double residual_force_ratio = 0.40;      // physics: mean residual force / body weight
+  double mpjpe_mm = 50.0;                  // physics: tracking error
 };
 
 struct ReportCheck {
-  std::string name;        // "penetration_mm", "physics.residual_force_ratio", ...
-  int person = -1;         // -1: the scene's
+  std::string name;  // "penetration_mm", "physics.residual_force_ratio", ...
+  int person = -1;   // -1: the scene's
   double value = 0.0;
   double threshold = 0.0;  // value <= threshold passes (success: value 1 passes, threshold 1)
   bool pass = true;
-  bool counts = true;      // false: reported only, outside the verdict (see make_report)
+  bool counts = true;  // false: reported only, outside the verdict (see make_report)
 };
 
 struct PlausibilityReport {
-  std::string file;                      // the scene scored
+  std::string file;  // the scene scored
   KinematicScore kinematic;
   std::optional<PhysicsResult> physics;  // with --physics
   std::vector<ReportCheck> checks;
   bool plausible = true;
-  std::vector<std::string> failed;       // "person 0: float_mm 52.1 > 40"
+  std::vector<std::string> failed;  // "person 0: float_mm 52.1 > 40"
 };
 
 // Runs the checks of the thresholds over the scores. balance_outside_ratio is reported but not
