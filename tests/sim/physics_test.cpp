@@ -107,35 +107,33 @@ TEST(PhysicsTest, StandingAssistedNeedsLittleHelpAndRaisedNeedsABodyWeight) {
   EXPECT_LT(raised.persons[0].residual_force_ratio, 1.2);
 }
 
-TEST(PhysicsTest, HumanMl3dFixtureTrackedWithLittleHelp) {
-  UMF_REQUIRE_SHARED_DATA();
-  Retargeted r = retargeted(one_person(test::humanml3d_fixture_W()));
+// A captured clip is tracked (assisted) within 30 mm with a mean residual below a quarter of
+// body weight; raised 50 mm it needs most of a body weight, holding it up.
+void expect_tracked_and_raised_needs_help(Retargeted r, const std::string& name) {
   const PhysicsResult res = simulate_tracking(r.scene, r.qpos, r.fps);
-  print("HumanML3D 000000, assisted", res);
-  EXPECT_LT(res.persons[0].mpjpe_mm, 30.0);
-  EXPECT_LT(res.persons[0].residual_force_ratio, 0.25);
-  EXPECT_TRUE(res.persons[0].success);
+  print((name + ", assisted").c_str(), res);
+  EXPECT_LT(res.persons[0].mpjpe_mm, 30.0) << name;
+  EXPECT_LT(res.persons[0].residual_force_ratio, 0.25) << name;
+  EXPECT_TRUE(res.persons[0].success) << name;
   shift_root_z(r, 0.05);
   const PhysicsResult raised = simulate_tracking(r.scene, r.qpos, r.fps);
-  print("HumanML3D 000000 raised 50 mm, assisted", raised);
-  EXPECT_GT(raised.persons[0].residual_force_ratio, 0.6);
+  print((name + " raised 50 mm, assisted").c_str(), raised);
+  EXPECT_GT(raised.persons[0].residual_force_ratio, 0.6) << name;
+  EXPECT_GT(raised.persons[0].residual_force_ratio, 2.5 * res.persons[0].residual_force_ratio)
+      << name;
+  EXPECT_GT(raised.persons[0].residual_up_ratio, 0.6) << name;
+}
+
+TEST(PhysicsTest, HumanMl3dFixtureTrackedWithLittleHelp) {
+  UMF_REQUIRE_SHARED_DATA();
+  expect_tracked_and_raised_needs_help(retargeted(one_person(test::humanml3d_fixture_W())),
+                                       "HumanML3D 000000");
 }
 
 // The whole CMU clip (forward jumps, 23 s).
 TEST(PhysicsTest, CmuClipTrackedWithLittleHelp) {
-  const Scene cmu = import_bvh(test::kCmuBvh, BvhImportOptions{});
-  Retargeted r = retargeted(cmu);
-  const PhysicsResult res = simulate_tracking(r.scene, r.qpos, r.fps);
-  print("CMU 01_01, assisted", res);
-  EXPECT_LT(res.persons[0].mpjpe_mm, 30.0);
-  EXPECT_LT(res.persons[0].residual_force_ratio, 0.25);
-  EXPECT_TRUE(res.persons[0].success);
-  shift_root_z(r, 0.05);
-  const PhysicsResult raised = simulate_tracking(r.scene, r.qpos, r.fps);
-  print("CMU 01_01 raised 50 mm, assisted", raised);
-  EXPECT_GT(raised.persons[0].residual_force_ratio, 0.6);
-  EXPECT_GT(raised.persons[0].residual_force_ratio, 2.5 * res.persons[0].residual_force_ratio);
-  EXPECT_GT(raised.persons[0].residual_up_ratio, 0.6);  // the help holds it up
+  expect_tracked_and_raised_needs_help(retargeted(import_bvh(test::kCmuBvh, BvhImportOptions{})),
+                                       "CMU 01_01");
 }
 
 TEST(PhysicsTest, PersonInTheAirFallsUnassisted) {
