@@ -42,6 +42,7 @@ add_subdirectory(generator)
 add_subdirectory(bench)
 add_subdirectory(retarget)
 add_subdirectory(sim)
+add_subdirectory(bridge)
 add_subdirectory(cli)
 
 include(CTest)
