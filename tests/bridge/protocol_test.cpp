@@ -9,6 +9,7 @@
 #include <iterator>
 #include <limits>
 #include <random>
+#include <sstream>
 
 #include "errors.h"
 #include "test_paths.h"
@@ -171,6 +172,28 @@ TEST(ProtocolFrameLayout, BytesArePinned) {
   std::copy(minus_two.begin(), minus_two.end(), expected_payload.begin() + 4);  // joint 0 y
   std::copy(half.begin(), half.end(), expected_payload.begin() + 260);          // joint 21 z
   EXPECT_EQ(e.payload, expected_payload);
+}
+
+// docs/PROTOCOL.md's worked example shows the same 48 header bytes as hex: read them from there.
+TEST(ProtocolFrameLayout, DocumentedExampleMatchesTheEncoder) {
+  std::ifstream doc(test::source_dir() / "docs" / "PROTOCOL.md");
+  ASSERT_TRUE(doc) << "docs/PROTOCOL.md not found";
+  std::string line;
+  while (std::getline(doc, line) && line != "header (48 bytes):") {
+  }
+  Bytes documented;
+  for (int k = 0; k < 2 && std::getline(doc, line); ++k) {
+    std::istringstream hex(line);
+    std::string byte;
+    while (hex >> byte) documented.push_back(static_cast<uint8_t>(std::stoul(byte, nullptr, 16)));
+  }
+  FrameHeader h;
+  h.sequence = 0x0102030405060708ull;
+  h.frame_index = 5;
+  h.time_s = 0.25;
+  h.num_people = 1;
+  const auto encoded = encode_frame_header(h);
+  EXPECT_EQ(documented, Bytes(encoded.begin(), encoded.end()));
 }
 
 TEST(ProtocolFrameLayout, QposAndQvelFollowAllJoints) {
