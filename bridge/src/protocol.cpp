@@ -34,6 +34,7 @@ U get_le(const uint8_t* in) {
 // float32 arrays: one memcpy on little-endian hosts (every machine we run on), a byte swap
 // per value elsewhere.
 void put_floats(uint8_t* out, const float* values, size_t count) {
+  if (count == 0) return;  // an empty vector's data() may be null, which memcpy must not get
   if constexpr (std::endian::native == std::endian::little) {
     std::memcpy(out, values, count * sizeof(float));
   } else {
@@ -42,6 +43,7 @@ void put_floats(uint8_t* out, const float* values, size_t count) {
 }
 
 void get_floats(float* out, const uint8_t* in, size_t count) {
+  if (count == 0) return;
   if constexpr (std::endian::native == std::endian::little) {
     std::memcpy(out, in, count * sizeof(float));
   } else {
