@@ -35,6 +35,7 @@ find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(cppzmq REQUIRED)  # Debian's cppzmq-dev (libzmq3-dev through pkg-config): target cppzmq
 find_package(mujoco REQUIRED)  # Debian's libmujoco-dev 2.2.2: target mujoco::mujoco
 
 add_subdirectory(motion)
