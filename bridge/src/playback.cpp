@@ -98,8 +98,8 @@ int64_t Playback::take_due(Clock::time_point now, int64_t max_frames, std::vecto
   while (state_ == PlaybackState::kPlaying && taken < max_frames) {
     const Clock::time_point deadline = as_fast_ ? now : deadline_of(emitted_);
     if (deadline > now) break;
-    ++emitted_;
     out.push_back({cursor_, emitted_, deadline});
+    ++emitted_;
     ++taken;
     if (++cursor_ < num_frames_) continue;
     if (loop_) {

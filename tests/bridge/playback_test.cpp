@@ -29,7 +29,7 @@ TEST(PlaybackTest, FramesFallDueOnTheirDeadlines) {
   std::vector<DueFrame> due = take(p, t0);
   ASSERT_EQ(due.size(), 1u);  // frame 0 at once
   EXPECT_EQ(due[0].frame, 0);
-  EXPECT_EQ(due[0].sequence, 1u);
+  EXPECT_EQ(due[0].sequence, 0u);
   EXPECT_TRUE(take(p, t0 + milliseconds(33)).empty());  // frame 1 is due at 33.3 ms
   due = take(p, t0 + milliseconds(34));
   ASSERT_EQ(due.size(), 1u);
@@ -51,7 +51,7 @@ TEST(PlaybackTest, NoDriftOverAnHourOfLoopedPlayback) {
     p.take_due(t0 + std::chrono::minutes(minute), 1 << 30, due);
   ASSERT_EQ(due.size(), 108001u);  // frames at 0, 1/30 s, ..., 3600 s
   EXPECT_EQ(due.back().deadline, t0 + std::chrono::hours(1));
-  EXPECT_EQ(due.back().sequence, 108001u);
+  EXPECT_EQ(due.back().sequence, 108000u);
   EXPECT_EQ(due.back().frame, 108000 % 90);
   for (size_t k = 1; k < due.size(); ++k) {
     ASSERT_EQ(due[k].sequence, due[k - 1].sequence + 1);
@@ -79,12 +79,12 @@ TEST(PlaybackTest, PauseResumeSeek) {
   std::vector<DueFrame> due = take(p, t0 + seconds(10) + milliseconds(150));
   ASSERT_EQ(due.size(), 2u);
   EXPECT_EQ(due[0].frame, 5);
-  EXPECT_EQ(due[0].sequence, 6u);
+  EXPECT_EQ(due[0].sequence, 5u);
   p.seek(t0 + seconds(11), 80);
   due = take(p, t0 + seconds(11));
   ASSERT_EQ(due.size(), 1u);
   EXPECT_EQ(due[0].frame, 80);
-  EXPECT_EQ(due[0].sequence, 8u);  // sequence numbers keep counting across a seek
+  EXPECT_EQ(due[0].sequence, 7u);  // sequence numbers keep counting across a seek
 }
 
 TEST(PlaybackTest, FinishesWithoutLoopAndStops) {

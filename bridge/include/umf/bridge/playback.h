@@ -9,8 +9,8 @@
 // rate change re-anchor at the current time; looping does not (the count n keeps running while
 // the frame index wraps to 0).
 //
-// Sequence numbers count every frame emitted by this playback (1, 2, 3, ...) across loops and
-// seeks, so a subscriber can count what it missed.
+// Sequence numbers count every frame emitted by this playback (0, 1, 2, ...; docs/PROTOCOL.md)
+// across loops and seeks, so a subscriber can count what it missed.
 #pragma once
 
 #include <chrono>
@@ -35,7 +35,7 @@ const char* playback_state_name(PlaybackState state);  // "stopped", "playing", 
 
 struct DueFrame {
   int64_t frame = 0;      // frame index in [0, T)
-  uint64_t sequence = 0;  // 1 for the first frame this playback emitted
+  uint64_t sequence = 0;  // 0 for the first frame this playback emitted
   Clock::time_point deadline;
 };
 
