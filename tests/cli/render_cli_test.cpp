@@ -64,6 +64,28 @@ TEST(RenderCliTest, RetargetedSceneRendersTheHumanoidsToAVideoAndAStill) {
   EXPECT_EQ(probe(video), "64,48,2\n");
 }
 
+// --physics draws the simulated humanoids: a scene without qpos is retargeted and simulated
+// first; the frames differ from the kinematic ones (the simulation is not the reference).
+TEST(RenderCliTest, PhysicsRendersTheSimulatedHumanoids) {
+  const fs::path dir = test::scratch_dir();
+  import_and_retarget(dir);
+  const fs::path kinematic = dir / "k.png", simulated = dir / "s.png", video = dir / "p.mp4";
+  RunResult r = run_umf("render " + (dir / "cut_q.npz").string() + " --png " + kinematic.string() +
+                            " --frame 2 --width 64 --height 48",
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_umf("render " + (dir / "cut.npz").string() + " --physics --png " + simulated.string() +
+                  " --frame 2 --width 64 --height 48 --out " + video.string() + " --quiet",
+              dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(probe(video), "64,48,3\n");
+  EXPECT_EQ(probe(simulated), "64,48,1\n");
+  EXPECT_NE(test::slurp(kinematic), test::slurp(simulated));
+  r = run_umf("render " + (dir / "cut_q.npz").string() + " --unassisted --out " + video.string(),
+              dir);
+  EXPECT_EQ(r.exit_code, 2);  // --unassisted needs --physics
+}
+
 TEST(RenderCliTest, ScenesWithoutQposAndSkeletonFlagRenderSkeletons) {
   const fs::path dir = test::scratch_dir();
   import_and_retarget(dir);
