@@ -110,9 +110,7 @@ double pair_distance(const mjModel& m, const mjData& d, const GeomPair& p, doubl
 // ---- per-person tables fixed by the model ---------------------------------------------------
 
 struct PersonTables {
-  std::vector<int> support_geoms;    // box geoms of the ankle (foot) and foot (toes) bodies
   std::vector<GeomPair> self_pairs;  // geom pairs that may self-penetrate
-  double mass_kg = 0;
 };
 
 bool adjacent(const mjModel& m, int b1, int b2) {
@@ -159,13 +157,8 @@ std::vector<GeomPair> self_pairs(const mjModel& m, const mjData& rest, const Sim
 PersonTables person_tables(const mjModel& m, const mjData& rest, const SimPerson& p,
                            mjContact* buf) {
   PersonTables t;
-  for (const int j : {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot})
-    for (int g = p.geom_adr; g < p.geom_adr + p.geom_num; ++g)
-      if (m.geom_bodyid[g] == p.body_id[j] && m.geom_type[g] == mjGEOM_BOX)
-        t.support_geoms.push_back(g);
-  assert(t.support_geoms.size() * 8 <= kMaxSupport);
+  assert(p.sole_geoms.size() * 8 <= kMaxSupport);
   t.self_pairs = self_pairs(m, rest, p, buf);
-  for (const int b : p.body_id) t.mass_kg += m.body_mass[b];
   return t;
 }
 
@@ -248,17 +241,9 @@ void convex_hull(Support& s) {
 void support_hull(const mjModel& m, const mjData& d, const std::vector<int>& boxes, double height_m,
                   Support& s) {
   s.n = 0;
-  for (const int g : boxes) {
-    const Eigen::Map<const Vector3d> x(d.geom_xpos + 3 * g);
-    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d.geom_xmat + 9 * g);
-    const Eigen::Map<const Vector3d> half(m.geom_size + 3 * g);
-    for (int c = 0; c < 8; ++c) {
-      const Vector3d corner(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
-                            c & 4 ? half.z() : -half.z());
-      const Vector3d p = x + R * corner;
+  for (const int g : boxes)
+    for (const Vector3d& p : box_corners_W(m, d, g))
       if (p.z() < height_m) s.p_W[s.n++] = p.head<2>();
-    }
-  }
   convex_hull(s);
 }
 
@@ -374,8 +359,8 @@ void person_frame(const mjModel& m, const mjData& d, const SimPerson& p, int64_t
                   const KinematicOptions& o, PersonRun& run, PersonFrameScore& f, Motion& sites,
                   const Motion* reference, mjContact* buf) {
   f.lowest_z_m = person_lowest_z(m, d, p);
-  run.com_W[t] = person_com_W(m, d, p, run.tables.mass_kg);
-  support_hull(m, d, run.tables.support_geoms, o.support_height_m, run.support[t]);
+  run.com_W[t] = person_com_W(m, d, p, p.mass_kg);
+  support_hull(m, d, p.sole_geoms, o.support_height_m, run.support[t]);
   f.self_depth_m = self_depth_m(m, d, run.tables.self_pairs, buf);
   f.retarget_error_m = store_sites(d, p, t, sites, reference, run.retarget_max_m);
 }
@@ -502,7 +487,7 @@ KinematicScore score_kinematic(const SimScene& scene, const std::vector<std::vec
   out.persons.resize(n);
   for (size_t i = 0; i < n; ++i) {
     out.persons[i].frames.resize(frames);
-    out.persons[i].mass_kg = runs[i].tables.mass_kg;
+    out.persons[i].mass_kg = scene.persons[i].mass_kg;
     out.persons[i].has_reference = reference != nullptr;
   }
   out.scene.depth_m.assign(frames, 0.0);

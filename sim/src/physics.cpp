@@ -101,21 +101,13 @@ void reference_derivatives(const mjModel& m, const Reference& ref, double fps,
   }
 }
 
-// Bottom corners of the person's foot and toe boxes that lie below `height_m`.
-void support_points(const mjModel& m, const mjData& d, const std::vector<int>& foot_geoms,
+// Corners of the person's sole boxes (SimPerson::sole_geoms) that lie below `height_m`.
+void support_points(const mjModel& m, const mjData& d, const std::vector<int>& sole_geoms,
                     double height_m, std::vector<SupportPoint>& out) {
   out.clear();
-  for (int g : foot_geoms) {
-    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_WG(d.geom_xmat + 9 * g);
-    const Eigen::Map<const Vector3d> p_WG(d.geom_xpos + 3 * g);
-    const double* size = m.geom_size + 3 * g;
-    for (int corner = 0; corner < 8; ++corner) {
-      const Vector3d p_G((corner & 1 ? 1 : -1) * size[0], (corner & 2 ? 1 : -1) * size[1],
-                         (corner & 4 ? 1 : -1) * size[2]);
-      const Vector3d p_W = p_WG + R_WG * p_G;
+  for (int g : sole_geoms)
+    for (const Vector3d& p_W : box_corners_W(m, d, g))
       if (p_W.z() < height_m) out.push_back({p_W, m.geom_bodyid[g]});
-    }
-  }
 }
 
 // Point forces of least norm (3 per support point, W) whose wrench on the root dofs equals
@@ -161,44 +153,30 @@ void hand_weight_to_feet(const mjModel& m, const mjData& d, const SimPerson& per
   }
 }
 
-std::vector<std::vector<int>> foot_geoms_of(const mjModel& m, const SimScene& scene) {
-  std::vector<std::vector<int>> out(scene.persons.size());
-  for (size_t i = 0; i < scene.persons.size(); ++i) {
-    const SimPerson& p = scene.persons[i];
-    for (int joint : {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot})
-      for (int g = p.geom_adr; g < p.geom_adr + p.geom_num; ++g)
-        if (m.geom_bodyid[g] == p.body_id[joint] && m.geom_type[g] == mjGEOM_BOX)
-          out[i].push_back(g);
-  }
-  return out;
-}
-
 void copy_sites(const mjData& d, const SimScene& scene, double* out) {
   for (const SimPerson& p : scene.persons)
     for (int j = 0; j < kNumJoints; ++j, out += 3)
       std::copy_n(d.site_xpos + 3 * p.site_id[j], 3, out);
 }
 
-// Lowest bottom corner of the person's foot and toe boxes in d's pose (after kinematics).
-double lowest_foot_z(const mjModel& m, const mjData& d, const std::vector<int>& foot_geoms) {
-  std::vector<SupportPoint> points;
-  support_points(m, d, foot_geoms, std::numeric_limits<double>::infinity(), points);
+// Lowest corner of the person's sole boxes in d's pose (after kinematics).
+double lowest_sole_z(const mjModel& m, const mjData& d, const SimPerson& person) {
   double z = std::numeric_limits<double>::infinity();
-  for (const SupportPoint& p : points) z = std::min(z, p.p_W.z());
+  for (int g : person.sole_geoms)
+    for (const Vector3d& p_W : box_corners_W(m, d, g)) z = std::min(z, p_W.z());
   return z;
 }
 
 // The lift of each person's reference that puts its typical stance on the ground (physics.h).
 std::vector<double> ground_lifts(const SimScene& scene, const mjModel& m, const Reference& ref,
                                  const PhysicsOptions& o) {
-  const std::vector<std::vector<int>> feet = foot_geoms_of(m, scene);
   MjDataPtr d(mj_makeData(&m));
   std::vector<std::vector<double>> stance(scene.persons.size());
   for (int64_t t = 0; t < ref.T; ++t) {
     std::copy_n(ref.q(t), m.nq, d->qpos);
     mj_kinematics(&m, d.get());
     for (size_t i = 0; i < scene.persons.size(); ++i) {
-      const double z = lowest_foot_z(m, *d, feet[i]);
+      const double z = lowest_sole_z(m, *d, scene.persons[i]);
       if (z < o.support_height_m) stance[i].push_back(z);
     }
   }
@@ -236,7 +214,6 @@ Reference prepare_reference(const SimScene& scene, const mjModel& m,
   MjModelPtr m_free(mj_copyModel(nullptr, &m));
   m_free->opt.disableflags |= mjDSBL_CONSTRAINT;
   MjDataPtr d(mj_makeData(m_free.get()));
-  const std::vector<std::vector<int>> feet = foot_geoms_of(m, scene);
   const int N = static_cast<int>(scene.persons.size());
   ref.ff.assign(ref.T * m.nv, 0.0);
   ref.sites.assign(ref.T * N * kNumJoints * 3, 0.0);
@@ -249,7 +226,7 @@ Reference prepare_reference(const SimScene& scene, const mjModel& m,
     mj_inverse(m_free.get(), d.get());
     copy_sites(*d, scene, ref.sites.data() + t * N * kNumJoints * 3);
     for (int i = 0; i < N; ++i) {
-      support_points(m, *d, feet[i], o.support_height_m, points);
+      support_points(m, *d, scene.persons[i].sole_geoms, o.support_height_m, points);
       hand_weight_to_feet(m, *d, scene.persons[i], points, d->qfrc_inverse, jac,
                           ref.ff.data() + t * m.nv);
     }
@@ -262,11 +239,9 @@ struct PersonGains {
   double free_m = 0.0;  // residual_free_m
 };
 
-PersonGains person_gains(const mjModel& m, const SimScene& scene, int person,
-                         const PhysicsOptions& o) {
+PersonGains person_gains(const SimPerson& person, const PhysicsOptions& o) {
   PersonGains g;
-  for (int b = 0; b < m.nbody; ++b)
-    if (scene.body_person[b] == person) g.mass_kg += m.body_mass[b];
+  g.mass_kg = person.mass_kg;
   g.kp = o.residual_kp_per_kg * g.mass_kg;
   g.kd = o.residual_kd_per_kg * g.mass_kg;
   g.kp_rot = o.residual_rot_kp_per_kg * g.mass_kg;
@@ -356,8 +331,8 @@ void interperson_forces(const mjModel& m, const mjData& d, const SimScene& scene
   const int N = static_cast<int>(scene.persons.size());
   std::fill(pair_n.begin(), pair_n.end(), 0.0);
   for (int c = 0; c < d.ncon; ++c) {
-    const int a = scene.body_person[m.geom_bodyid[d.contact[c].geom1]];
-    const int b = scene.body_person[m.geom_bodyid[d.contact[c].geom2]];
+    const int a = sim_person_of_geom(scene, d.contact[c].geom1);
+    const int b = sim_person_of_geom(scene, d.contact[c].geom2);
     if (a < 0 || b < 0 || a == b) continue;
     double force[6];
     mj_contactForce(&m, &d, c, force);
@@ -477,7 +452,7 @@ PhysicsResult simulate_tracking(const SimScene& scene,
   const int N = ref.N;
 
   std::vector<PersonGains> gains;
-  for (int i = 0; i < N; ++i) gains.push_back(person_gains(*m, scene, i, options));
+  for (int i = 0; i < N; ++i) gains.push_back(person_gains(scene.persons[i], options));
   if (options.assisted) set_root_damping(*m, scene, gains);
   PhysicsResult res = empty_result(scene, *m, T, fps, n, options);
   for (int i = 0; i < N; ++i) {

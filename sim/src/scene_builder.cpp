@@ -21,8 +21,7 @@ std::string num(double v) {
 
 std::string read_scene_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path))
-    fail(path.string(), "cannot open scene file");
+  if (!in || std::filesystem::is_directory(path)) fail(path.string(), "cannot open scene file");
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
@@ -84,8 +83,7 @@ int require_id(const mjModel& m, mjtObj type, const std::string& name) {
 }  // namespace
 
 SimScene build_sim_scene(const std::vector<Humanoid>& persons,
-                         const std::filesystem::path& scene_file,
-                         const SimSceneOptions& options) {
+                         const std::filesystem::path& scene_file, const SimSceneOptions& options) {
   const int n = static_cast<int>(persons.size());
   if (n == 0) fail(kWhere, "no persons (at least 1)");
   if (n > kMaxSimPersons)
@@ -97,8 +95,8 @@ SimScene build_sim_scene(const std::vector<Humanoid>& persons,
                        "', expected '" + expected + "'");
   }
   if (!options.p_W_root.empty() && static_cast<int>(options.p_W_root.size()) != n)
-    fail(kWhere, std::to_string(options.p_W_root.size()) + " placements for " +
-                     std::to_string(n) + " persons");
+    fail(kWhere, std::to_string(options.p_W_root.size()) + " placements for " + std::to_string(n) +
+                     " persons");
 
   // the scene file's document, checked
   const std::string where = scene_file.string();
@@ -166,7 +164,26 @@ SimScene build_sim_scene(const std::vector<Humanoid>& persons,
     assert(g == p.geom_adr + p.geom_num);  // MuJoCo numbers geoms body by body, depth first
     ++p.geom_num;
   }
+  for (SimPerson& p : s.persons) {
+    for (int j : {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot})
+      for (int g = p.geom_adr; g < p.geom_adr + p.geom_num; ++g)
+        if (m.geom_bodyid[g] == p.body_id[j] && m.geom_type[g] == mjGEOM_BOX)
+          p.sole_geoms.push_back(g);
+    for (int b : p.body_id) p.mass_kg += m.body_mass[b];
+  }
   return s;
+}
+
+std::array<Eigen::Vector3d, 8> box_corners_W(const mjModel& m, const mjData& d, int g) {
+  const Eigen::Map<const Eigen::Vector3d> p_WG(d.geom_xpos + 3 * g);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_WG(d.geom_xmat + 9 * g);
+  const Eigen::Map<const Eigen::Vector3d> half(m.geom_size + 3 * g);
+  std::array<Eigen::Vector3d, 8> corners;
+  for (int c = 0; c < 8; ++c)
+    corners[c] =
+        p_WG + R_WG * Eigen::Vector3d(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
+                                      c & 4 ? half.z() : -half.z());
+  return corners;
 }
 
 int sim_person_of_geom(const SimScene& scene, int geom) {

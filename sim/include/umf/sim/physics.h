@@ -13,7 +13,7 @@
 //     Feedforward: inverse dynamics of the reference with constraints off (mj_inverse: the force
 //     that moves the body along the reference if it hung in the air), whose six root components
 //     w (the wrench that would hold the pelvis) are handed to the ground: the reference's support
-//     points (bottom corners of the foot and toe boxes below support_height_m) get the forces f of
+//     points (corners of the foot and toe boxes below support_height_m) get the forces f of
 //     least norm with J_root^T f = w (3 x k stacked point forces; points pulling up are dropped
 //     and the rest solved again), and the hinge feedforward is
 //         tau_ff = qfrc_inverse_hinges - J_hinges^T f.

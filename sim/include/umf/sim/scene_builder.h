@@ -56,23 +56,29 @@ struct SimSceneOptions {
 
 // Where one person lives in the model (all ids and addresses are MuJoCo's).
 struct SimPerson {
-  std::string prefix;             // "p<i>_"
-  int root_joint = -1;            // id of the free joint "<prefix>root"
-  int qpos_adr = -1;              // first of its 70 qpos (root x y z, qw qx qy qz, 63 hinges)
-  int dof_adr = -1;               // first of its 69 dofs (qvel, qacc, qfrc_*)
-  int root_body = -1;             // id of "<prefix>pelvis"
-  std::array<int, kNumJoints> body_id{};        // body of each joint, umf joint order
-  std::array<int, kNumJoints> site_id{};        // site of each joint, umf joint order
-  std::array<int, kNumHinges> actuator_id{};    // actuator of each hinge, hinge (qpos) order
-  int geom_adr = -1;              // its geoms are geom_adr .. geom_adr + geom_num - 1
+  std::string prefix;   // "p<i>_"
+  int root_joint = -1;  // id of the free joint "<prefix>root"
+  int qpos_adr = -1;    // first of its 70 qpos (root x y z, qw qx qy qz, 63 hinges)
+  int dof_adr = -1;     // first of its 69 dofs (qvel, qacc, qfrc_*)
+  int root_body = -1;   // id of "<prefix>pelvis"
+  std::array<int, kNumJoints> body_id{};      // body of each joint, umf joint order
+  std::array<int, kNumJoints> site_id{};      // site of each joint, umf joint order
+  std::array<int, kNumHinges> actuator_id{};  // actuator of each hinge, hinge (qpos) order
+  int geom_adr = -1;                          // its geoms are geom_adr .. geom_adr + geom_num - 1
   int geom_num = 0;
+  std::vector<int> sole_geoms;  // its box geoms of the ankle (foot) and foot (toes) bodies:
+                                // what stands on the ground (support, balance, ground lift)
+  double mass_kg = 0.0;         // sum of its bodies' masses
 };
 
+// The 8 corners of box geom g in the world frame (mjData after kinematics), metres.
+std::array<Eigen::Vector3d, 8> box_corners_W(const mjModel& m, const mjData& d, int g);
+
 struct SimScene {
-  MjModelPtr model;                 // the compiled model (owning)
-  std::string mjcf;                 // the MJCF text it was compiled from
-  std::vector<SimPerson> persons;   // N
-  std::vector<int> body_person;     // (nbody) person index of each body, -1 for the scene's
+  MjModelPtr model;                // the compiled model (owning)
+  std::string mjcf;                // the MJCF text it was compiled from
+  std::vector<SimPerson> persons;  // N
+  std::vector<int> body_person;    // (nbody) person index of each body, -1 for the scene's
 };
 
 // Builds the scene of N = persons.size() humanoids (person i built with prefix "p<i>_", e.g. by
