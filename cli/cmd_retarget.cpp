@@ -42,13 +42,13 @@ int run_retarget(const RetargetCommandOptions& o) {
   qvel.shape = {N, T, kHumanoidNv};
   error.shape = {N, T, kNumJoints};
   nlohmann::json humanoids = nlohmann::json::array(), recipes = nlohmann::json::array();
-  for (const Motion& m : scene.people) recipes.push_back(recipe_json(retarget_recipe(m)));
   double sum = 0.0, worst = 0.0;
   for (const RetargetResult& r : results) {
     qpos.data.insert(qpos.data.end(), r.qpos.begin(), r.qpos.end());
     qvel.data.insert(qvel.data.end(), r.qvel.begin(), r.qvel.end());
     error.data.insert(error.data.end(), r.error_m.begin(), r.error_m.end());
     humanoids.push_back(r.humanoid.mjcf);
+    recipes.push_back(recipe_json(r.recipe));
     sum += r.mean_error_m;
     worst = std::max(worst, r.max_error_m);
     for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

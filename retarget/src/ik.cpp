@@ -287,7 +287,8 @@ RetargetResult retarget_motion(const Motion& motion, const RetargetOptions& opti
   motion_validate(motion, where);
   const int64_t T = motion.num_frames();
   RetargetResult res;
-  res.humanoid = retarget_humanoid(motion, options.prefix, template_dir, where);
+  res.recipe = retarget_recipe(motion);
+  res.humanoid = humanoid_from_recipe(res.recipe, options.prefix, template_dir, where);
   res.num_frames = T;
   res.fps = motion.fps;
   res.qpos_names = humanoid_qpos_names(options.prefix);

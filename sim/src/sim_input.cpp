@@ -33,8 +33,8 @@ SimInput retarget_here(const Scene& scene, const std::filesystem::path& template
                        const std::string& where, const RetargetOptions& options) {
   SimInput in;
   in.retargeted = true;
-  for (const Motion& m : scene.people) in.recipes.push_back(retarget_recipe(m));
   for (RetargetResult& r : retarget_scene(scene, options, template_dir, where)) {
+    in.recipes.push_back(std::move(r.recipe));
     in.humanoids.push_back(std::move(r.humanoid));
     in.qpos.push_back(std::move(r.qpos));
     in.qvel.push_back(std::move(r.qvel));

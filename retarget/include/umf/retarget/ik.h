@@ -50,8 +50,20 @@ struct RetargetOptions {
   double warn_error_m = 0.02;  // warn when a frame's max error exceeds this with a hinge at a limit
 };
 
+// How retarget_motion builds a person's humanoid: the skeleton fitted to the joints and the foot
+// shape measured on them (HumanoidOptions foot_pitch_rad / toe_height_m, unset when the clip has
+// no flat-foot frames). Retargeted scenes store it (meta.json "humanoid_recipes"), so a later
+// stage rebuilds exactly the model the qpos were solved on even after the joints change (a
+// physics-corrected scene's joints are the simulated ones).
+struct HumanoidRecipe {
+  Skeleton skeleton;
+  std::optional<double> foot_pitch_rad;
+  std::optional<double> toe_height_m;
+};
+
 struct RetargetResult {
   Humanoid humanoid;       // the humanoid solved for (its mjcf is the model)
+  HumanoidRecipe recipe;   // what it was built from (retarget_recipe of the motion)
   int64_t num_frames = 0;  // T
   double fps = 0.0;
   std::vector<double> qpos;             // (T, nq)
@@ -76,17 +88,6 @@ RetargetResult retarget_motion(const Motion& motion, const RetargetOptions& opti
 std::vector<RetargetResult> retarget_scene(const Scene& scene, const RetargetOptions& options,
                                            const std::filesystem::path& template_dir,
                                            const std::string& where = "scene");
-
-// How retarget_motion builds a person's humanoid: the skeleton fitted to the joints and the foot
-// shape measured on them (HumanoidOptions foot_pitch_rad / toe_height_m, unset when the clip has
-// no flat-foot frames). Retargeted scenes store it (meta.json "humanoid_recipes"), so a later
-// stage rebuilds exactly the model the qpos were solved on even after the joints change (a
-// physics-corrected scene's joints are the simulated ones).
-struct HumanoidRecipe {
-  Skeleton skeleton;
-  std::optional<double> foot_pitch_rad;
-  std::optional<double> toe_height_m;
-};
 
 HumanoidRecipe retarget_recipe(const Motion& motion);
 
