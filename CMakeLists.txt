@@ -45,6 +45,7 @@ add_subdirectory(retarget)
 add_subdirectory(sim)
 add_subdirectory(bridge)
 add_subdirectory(cli)
+add_subdirectory(examples)  # programs that use the libraries as an outside user would
 
 include(CTest)
 if(BUILD_TESTING)

@@ -37,6 +37,8 @@ void register_all(Registry& registry) {
   register_retarget(registry);
   register_render(registry);
   register_score(registry);
+  register_serve(registry);
+  register_subscribe(registry);
 }
 
 void register_help(Registry& registry) {

@@ -49,5 +49,7 @@ void register_humanoid(Registry& registry);
 void register_retarget(Registry& registry);
 void register_render(Registry& registry);
 void register_score(Registry& registry);
+void register_serve(Registry& registry);
+void register_subscribe(Registry& registry);
 
 }  // namespace umf::cli

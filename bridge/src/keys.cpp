@@ -72,4 +72,33 @@ std::string curve_public_of(const std::string& secret_z85, const std::string& wh
   return public_z85;
 }
 
+namespace {
+
+// The public key file of a pair must belong to its secret key (a folder mixed from two
+// `umf keys generate` runs would otherwise fail later as an unexplained handshake timeout).
+std::string checked_public(const fs::path& public_file, const std::string& secret) {
+  const std::string public_key = read_curve_key(public_file);
+  if (curve_public_of(secret, public_file.string()) != public_key)
+    fail(public_file.string(), "does not belong to the secret key beside it");
+  return public_key;
+}
+
+}  // namespace
+
+ServerCurveKeys read_server_keys(const fs::path& dir) {
+  ServerCurveKeys keys;
+  keys.server_secret = read_curve_key(dir / "server.key");
+  keys.server_public = checked_public(dir / "server.pub", keys.server_secret);
+  keys.client_public = read_curve_key(dir / "client.pub");
+  return keys;
+}
+
+ClientCurveKeys read_client_keys(const fs::path& dir) {
+  ClientCurveKeys keys;
+  keys.server_public = read_curve_key(dir / "server.pub");
+  keys.client_secret = read_curve_key(dir / "client.key");
+  keys.client_public = checked_public(dir / "client.pub", keys.client_secret);
+  return keys;
+}
+
 }  // namespace umf::bridge

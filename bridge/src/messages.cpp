@@ -67,6 +67,30 @@ void read_dofs(const json& j, SceneHeader& h, std::string_view where) {
                                  " names, nv is " + std::to_string(h.nv));
 }
 
+json frame_arrays_json(const std::vector<FrameArray>& arrays) {
+  json out = json::array();
+  for (const FrameArray& a : arrays) out.push_back({{"name", a.name}, {"shape", a.shape}});
+  return out;
+}
+
+// Names like extra arrays ("retarget_error_m"), shapes of at most 8 dimensions of 1..1024 values
+// and at most 65536 floats per person and frame.
+std::vector<FrameArray> frame_arrays_from_json(const json& j, std::string_view where) {
+  if (!j.is_array() || j.size() > 64) fail(std::string(where), "key 'frame_arrays': expected a list of at most 64 arrays");
+  std::vector<FrameArray> out;
+  for (const json& entry : j) {
+    FrameArray a;
+    a.name = as_string(required(entry, "name", where), "name", 64, where);
+    const json& shape = required(entry, "shape", where);
+    if (a.name.empty() || !shape.is_array() || shape.size() > 8)
+      fail(std::string(where), "key 'frame_arrays': expected {\"name\", \"shape\": up to 8 sizes}");
+    for (const json& d : shape) a.shape.push_back(as_int(d, "shape", 1, 1024, where));
+    if (a.floats() > 65536) fail(std::string(where), "frame array '" + a.name + "' is too large");
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
 SceneStatus scene_status_from_json(const json& j, std::string_view where) {
   SceneStatus s;
   s.scene = as_string(required(j, "scene", where), "scene", kMaxSceneIdLength, where);
@@ -101,6 +125,13 @@ SceneHeader scene_header(const Scene& scene, std::string_view id, const SceneTra
   h.source = scene.source;
   if (const json* recipes = optional(scene.extra_meta, "humanoid_recipes"))
     h.humanoid_recipes = *recipes;
+  for (const auto& [key, value] : scene.extra_meta.items())
+    if (key != "qpos_names" && key != "qvel_names" && key != "humanoid_recipes")
+      h.extra_meta[key] = value;
+  if (tr) {
+    h.frame_arrays = tr->arrays;
+    h.not_streamed = tr->not_streamed;
+  }
   return h;
 }
 
@@ -120,7 +151,10 @@ json scene_header_json(const SceneHeader& h) {
               {"seed", h.seed ? json(*h.seed) : json(nullptr)},
               {"model", h.model.empty() ? json(nullptr) : json(h.model)},
               {"source", h.source},
-              {"humanoid_recipes", h.humanoid_recipes}};
+              {"humanoid_recipes", h.humanoid_recipes},
+              {"extra_meta", h.extra_meta},
+              {"frame_arrays", frame_arrays_json(h.frame_arrays)},
+              {"not_streamed", h.not_streamed}};
 }
 
 std::string scene_header_text(const SceneHeader& header) {
@@ -151,6 +185,12 @@ SceneHeader scene_header_from_json(const json& j, std::string_view where) {
       fail(w, "key 'humanoid_recipes': expected one recipe per person");
     h.humanoid_recipes = *r;
   }
+  if (const json* m = optional(j, "extra_meta")) {
+    if (!m->is_object()) fail(w, "key 'extra_meta': expected an object");
+    h.extra_meta = *m;
+  }
+  if (const json* a = optional(j, "frame_arrays")) h.frame_arrays = frame_arrays_from_json(*a, w);
+  if (const json* n = optional(j, "not_streamed")) h.not_streamed = as_strings(*n, "not_streamed", w);
   return h;
 }
 

@@ -155,27 +155,60 @@ FrameHeader decode_frame_header(std::span<const uint8_t> bytes, std::string_view
   if (h.version != kProtocolVersion)
     fail_at(where,
             "frame header: protocol version " + std::to_string(h.version) + ", this build reads 1");
-  if ((h.flags & ~kFrameHasQpos) != 0)
+  if ((h.flags & ~(kFrameHasQpos | kFrameHasArrays)) != 0)
     fail_at(where, "frame header: reserved flag bits set (flags " + std::to_string(h.flags) + ")");
   check_counts(h, where);
   check_position(h, where);
   return h;
 }
 
+size_t FrameArray::floats() const {
+  size_t n = 1;
+  for (int64_t d : shape) n *= static_cast<size_t>(d);
+  return n;
+}
+
+size_t SceneTrajectories::array_floats() const {
+  size_t n = 0;
+  for (const FrameArray& a : arrays) n += a.floats();
+  return n;
+}
+
+namespace {
+
+// Float32 arrays of shape (N, T, ...) stream with the frames; float64 ones would lose bits.
+bool streams_per_frame(const NpyArray& a, const Scene& scene) {
+  return a.dtype == DType::kFloat32 && a.shape.size() >= 2 && a.shape[0] == scene.num_people() &&
+         a.shape[1] == scene.num_frames() && a.size() > 0;
+}
+
+}  // namespace
+
 std::optional<SceneTrajectories> scene_trajectories(const Scene& scene, std::string_view where) {
   const auto qpos = scene.extra_arrays.find("qpos");
   const auto qvel = scene.extra_arrays.find("qvel");
   const bool has_qpos = qpos != scene.extra_arrays.end();
   const bool has_qvel = qvel != scene.extra_arrays.end();
-  if (!has_qpos && !has_qvel) return std::nullopt;
   if (has_qpos != has_qvel) fail_at(where, has_qpos ? "qpos without qvel" : "qvel without qpos");
   SceneTrajectories out;
   out.num_people = scene.num_people();
   out.num_frames = scene.num_frames();
-  out.qpos = trajectory_floats(qpos->second, scene, "qpos", where);
-  out.qvel = trajectory_floats(qvel->second, scene, "qvel", where);
-  out.nq = static_cast<uint32_t>(qpos->second.shape[2]);
-  out.nv = static_cast<uint32_t>(qvel->second.shape[2]);
+  if (has_qpos) {
+    out.qpos = trajectory_floats(qpos->second, scene, "qpos", where);
+    out.qvel = trajectory_floats(qvel->second, scene, "qvel", where);
+    out.nq = static_cast<uint32_t>(qpos->second.shape[2]);
+    out.nv = static_cast<uint32_t>(qvel->second.shape[2]);
+  }
+  for (const auto& [name, array] : scene.extra_arrays) {  // std::map: a fixed, sorted order
+    if (name == "qpos" || name == "qvel") continue;
+    if (!streams_per_frame(array, scene)) {
+      out.not_streamed.push_back(name);
+      continue;
+    }
+    out.arrays.push_back({name, std::vector<int64_t>(array.shape.begin() + 2, array.shape.end())});
+    out.array_values.emplace_back(array.data.begin(), array.data.end());  // exact: float32
+  }
+  if (!has_qpos && out.arrays.empty() && out.not_streamed.empty()) return std::nullopt;
   return out;
 }
 
@@ -184,28 +217,35 @@ void encode_frame(const Scene& scene, const SceneTrajectories* tr, int64_t t, ui
   assert(t >= 0 && t < scene.num_frames());
   assert(!tr || (tr->num_people == scene.num_people() && tr->num_frames == scene.num_frames()));
   FrameHeader h;
-  h.flags = tr ? kFrameHasQpos : 0;
+  const bool qpos = tr && tr->nq > 0, arrays = tr && !tr->arrays.empty();
+  h.flags = (qpos ? kFrameHasQpos : 0) | (arrays ? kFrameHasArrays : 0);
   h.sequence = sequence;
   h.frame_index = static_cast<uint64_t>(t);
   h.time_s = time_s;
   h.num_people = static_cast<uint32_t>(scene.num_people());
-  h.nq = tr ? tr->nq : 0;
-  h.nv = tr ? tr->nv : 0;
+  h.nq = qpos ? tr->nq : 0;
+  h.nv = qpos ? tr->nv : 0;
   out.header = encode_frame_header(h);
-  out.payload.resize(h.payload_bytes());
+  const int N = scene.num_people();
+  out.payload.resize(h.payload_bytes() + (arrays ? N * tr->array_floats() * sizeof(float) : 0));
 
-  // Joints of every person, then (N, nq) qpos, then (N, nv) qvel: one copy per person and array.
+  // Joints of every person, then (N, nq) qpos, then (N, nv) qvel, then each frame array's
+  // (N, k) values: one copy per person and array.
   uint8_t* p = out.payload.data();
   for (const Motion& m : scene.people) {
     put_floats(p, m.p_W.data() + t * kJointFloats, kJointFloats);
     p += kJointFloats * sizeof(float);
   }
-  if (!tr) return;
   const int64_t T = scene.num_frames();
-  for (int n = 0; n < scene.num_people(); ++n, p += h.nq * sizeof(float))
-    put_floats(p, tr->qpos.data() + (n * T + t) * h.nq, h.nq);
-  for (int n = 0; n < scene.num_people(); ++n, p += h.nv * sizeof(float))
-    put_floats(p, tr->qvel.data() + (n * T + t) * h.nv, h.nv);
+  auto put_block = [&](const std::vector<float>& all, size_t k) {
+    for (int n = 0; n < N; ++n, p += k * sizeof(float)) put_floats(p, all.data() + (n * T + t) * k, k);
+  };
+  if (qpos) {
+    put_block(tr->qpos, h.nq);
+    put_block(tr->qvel, h.nv);
+  }
+  if (arrays)
+    for (size_t a = 0; a < tr->arrays.size(); ++a) put_block(tr->array_values[a], tr->arrays[a].floats());
 }
 
 EncodedFrame encode_frame(const Scene& scene, const SceneTrajectories* trajectories, int64_t t,
@@ -219,18 +259,26 @@ void decode_frame(std::span<const uint8_t> header, std::span<const uint8_t> payl
                   std::string_view where, DecodedFrame& out) {
   out.header = decode_frame_header(header, where);
   const FrameHeader& h = out.header;
-  if (payload.size() != h.payload_bytes())
+  // Frame arrays have no count in the header (the scene header has their shapes): they make the
+  // payload longer by a whole number of floats per person.
+  const size_t base = h.payload_bytes(), per_person = 4 * size_t{h.num_people};
+  const bool fits = h.has_arrays() ? payload.size() > base && (payload.size() - base) % per_person == 0
+                                   : payload.size() == base;
+  if (!fits)
     fail_at(where, "frame " + std::to_string(h.frame_index) + ": payload of " +
                        std::to_string(payload.size()) + " bytes, the header announces " +
-                       std::to_string(h.payload_bytes()));
+                       std::to_string(base) + (h.has_arrays() ? " plus frame arrays" : ""));
   const size_t joints = h.num_people * kJointFloats, qpos = h.num_people * h.nq;
+  const size_t qvel = h.num_people * h.nv;
   out.joints.resize(joints);
   out.qpos.resize(qpos);
-  out.qvel.resize(h.num_people * h.nv);
+  out.qvel.resize(qvel);
+  out.arrays.resize((payload.size() - base) / 4);
   get_floats(out.joints.data(), payload.data(), joints);
   get_floats(out.qpos.data(), payload.data() + 4 * joints, qpos);
-  get_floats(out.qvel.data(), payload.data() + 4 * (joints + qpos), out.qvel.size());
-  for (const std::vector<float>* v : {&out.joints, &out.qpos, &out.qvel})
+  get_floats(out.qvel.data(), payload.data() + 4 * (joints + qpos), qvel);
+  get_floats(out.arrays.data(), payload.data() + base, out.arrays.size());
+  for (const std::vector<float>* v : {&out.joints, &out.qpos, &out.qvel, &out.arrays})
     for (float x : *v)
       if (!std::isfinite(x))
         fail_at(where, "frame " + std::to_string(h.frame_index) + ": non-finite value");

@@ -35,6 +35,7 @@ SceneRecorder::SceneRecorder(SceneHeader header, std::string where)
   joints_.assign(NT * kJointFloats, 0.f);
   qpos_.assign(NT * header_.nq, 0.f);
   qvel_.assign(NT * header_.nv, 0.f);
+  for (const FrameArray& a : header_.frame_arrays) arrays_.emplace_back(NT * a.floats(), 0.f);
   frame_sequence_.assign(header_.num_frames, kNone);
   sequences_.reserve(header_.num_frames);
 }
@@ -50,6 +51,12 @@ void SceneRecorder::add(const DecodedFrame& frame) {
     fail(where_, at + ": nq " + std::to_string(h.nq) + ", nv " + std::to_string(h.nv) +
                      ", the scene header says " + std::to_string(header_.nq) + ", " +
                      std::to_string(header_.nv));
+  size_t array_floats = 0;
+  for (const FrameArray& a : header_.frame_arrays) array_floats += a.floats();
+  if (frame.arrays.size() != array_floats * header_.num_people)
+    fail(where_, at + ": " + std::to_string(frame.arrays.size()) +
+                     " frame-array values, the scene header's frame_arrays need " +
+                     std::to_string(array_floats * header_.num_people));
   if (h.frame_index >= static_cast<uint64_t>(header_.num_frames))
     fail(where_, at + ": beyond the scene's " + std::to_string(header_.num_frames) + " frames");
 
@@ -69,6 +76,14 @@ void SceneRecorder::add(const DecodedFrame& frame) {
   scatter(frame.joints, joints_, N, T, t, kJointFloats);
   scatter(frame.qpos, qpos_, N, T, t, header_.nq);
   scatter(frame.qvel, qvel_, N, T, t, header_.nv);
+  // frame.arrays holds, for each array, (N, k) values
+  size_t offset = 0;
+  for (size_t a = 0; a < arrays_.size(); ++a) {
+    const size_t k = header_.frame_arrays[a].floats();
+    for (int n = 0; n < N; ++n)
+      std::copy_n(frame.arrays.begin() + offset + n * k, k, arrays_[a].begin() + (n * T + t) * k);
+    offset += N * k;
+  }
 }
 
 int64_t SceneRecorder::frames_missing() const { return header_.num_frames - frames_stored_; }
@@ -98,6 +113,7 @@ Scene SceneRecorder::scene() const {
   scene.seed = header_.seed;
   scene.model = header_.model;
   scene.source = header_.source;
+  scene.extra_meta = header_.extra_meta;
   if (header_.nq > 0) {
     scene.extra_arrays["qpos"] = float32_array(qpos_, {N, T, header_.nq});
     scene.extra_arrays["qvel"] = float32_array(qvel_, {N, T, header_.nv});
@@ -106,6 +122,11 @@ Scene SceneRecorder::scene() const {
   if (!header_.qvel_names.empty()) scene.extra_meta["qvel_names"] = header_.qvel_names;
   if (!header_.humanoid_recipes.is_null())
     scene.extra_meta["humanoid_recipes"] = header_.humanoid_recipes;
+  for (size_t a = 0; a < arrays_.size(); ++a) {
+    std::vector<int64_t> shape = {N, T};
+    for (int64_t d : header_.frame_arrays[a].shape) shape.push_back(d);
+    scene.extra_arrays[header_.frame_arrays[a].name] = float32_array(arrays_[a], std::move(shape));
+  }
   return scene;
 }
 

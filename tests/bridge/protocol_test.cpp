@@ -234,7 +234,7 @@ TEST(ProtocolFrameHeader, RejectsEveryMalformedField) {
       {edited_header([](Bytes& b) { b.push_back(0); }), "49 bytes, expected 48"},
       {edited_header([](Bytes& b) { b[0] = 'X'; }), "bad magic"},
       {edited_header([](Bytes& b) { b[4] = 2; }), "protocol version 2, this build reads 1"},
-      {edited_header([](Bytes& b) { b[6] = 3; }), "reserved flag bits set (flags 3)"},
+      {edited_header([](Bytes& b) { b[6] = 4; }), "reserved flag bits set (flags 4)"},
       {edited_header([](Bytes& b) { b[7] = 0x80; }), "reserved flag bits set"},
       {edited_header([](Bytes& b) { put_u32(b, 36, 21); }), "21 joints, expected 22"},
       {edited_header([](Bytes& b) { put_u32(b, 32, 0); }), "0 people, expected 1..64"},

@@ -35,3 +35,24 @@ std::string read_curve_key(const std::filesystem::path& file);
 std::string curve_public_of(const std::string& secret_z85, const std::string& where);
 
 }  // namespace umf::bridge
+
+namespace umf::bridge {
+
+// What `umf serve --curve DIR` reads: its own pair (server.key, and server.pub checked against
+// it) and the one client public key its ZAP handler accepts (client.pub).
+struct ServerCurveKeys {
+  std::string server_public;
+  std::string server_secret;
+  std::string client_public;
+};
+ServerCurveKeys read_server_keys(const std::filesystem::path& dir);
+
+// What a client reads: the server's public key and its own pair (client.key, client.pub).
+struct ClientCurveKeys {
+  std::string server_public;
+  std::string client_public;
+  std::string client_secret;
+};
+ClientCurveKeys read_client_keys(const std::filesystem::path& dir);
+
+}  // namespace umf::bridge

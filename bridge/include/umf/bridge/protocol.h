@@ -13,6 +13,8 @@
 //   joints (N, J, 3)  positions in the world frame W (Z-up, X forward, Y left), metres
 //   qpos   (N, nq)    each person's humanoid coordinates (retarget/hinges.h order)
 //   qvel   (N, nv)    their velocities
+//   then, with flag kFrameHasArrays, the scene's further per-frame arrays (the scene header's
+//   frame_arrays, e.g. retarget_error_m): for each, N x prod(shape) float32 values.
 //
 // Decoders throw umf::Error("<where>: <what>") for anything malformed; encoders assert their
 // inputs (they come from validated scenes).
@@ -58,11 +60,12 @@ std::optional<std::string> topic_scene_id(std::string_view topic, std::string_vi
 inline constexpr std::array<char, 4> kFrameMagic = {'U', 'M', 'F', 'F'};
 inline constexpr size_t kFrameHeaderBytes = 48;
 inline constexpr uint16_t kFrameHasQpos = 1;  // flag bit 0: qpos and qvel follow the joints
+inline constexpr uint16_t kFrameHasArrays = 2;  // flag bit 1: frame arrays follow (see above)
 inline constexpr uint32_t kMaxDofs = 1024;    // sanity bound on nq and nv
 
 struct FrameHeader {
   uint16_t version = kProtocolVersion;
-  uint16_t flags = 0;        // kFrameHasQpos or 0; other bits reserved (0)
+  uint16_t flags = 0;        // kFrameHasQpos | kFrameHasArrays; other bits reserved (0)
   uint64_t sequence = 0;     // per scene stream, +1 per frame message (gaps = lost messages)
   uint64_t frame_index = 0;  // frame of the scene, 0 .. T-1
   double time_s = 0.0;       // frame_index / fps: the frame's time in the scene, seconds
@@ -72,7 +75,8 @@ struct FrameHeader {
   uint32_t nv = 0;  // per-person qvel size (69), 0 without
 
   bool has_qpos() const { return (flags & kFrameHasQpos) != 0; }
-  // Floats in the payload: N * (22 * 3 + nq + nv).
+  bool has_arrays() const { return (flags & kFrameHasArrays) != 0; }
+  // Floats of joints, qpos and qvel: N * (22 * 3 + nq + nv) (frame arrays come on top).
   size_t payload_floats() const;
   size_t payload_bytes() const { return payload_floats() * sizeof(float); }
 };
@@ -84,19 +88,34 @@ std::array<uint8_t, kFrameHeaderBytes> encode_frame_header(const FrameHeader& he
 // 1..kMaxPeople, nq / nv zero exactly when the flag is clear, frame index and time in range.
 FrameHeader decode_frame_header(std::span<const uint8_t> bytes, std::string_view where);
 
-// qpos (N, T, nq) and qvel (N, T, nv) of a retargeted scene as float32, C order: converted once
-// from the scene's extra arrays so that encoding a frame only copies.
+// A further per-frame array of a scene: extra array `name` of shape (N, T, shape...), float32.
+struct FrameArray {
+  std::string name;
+  std::vector<int64_t> shape;  // per person and frame; empty: one value
+  size_t floats() const;       // prod(shape)
+  bool operator==(const FrameArray&) const = default;
+};
+
+// What a scene streams besides its joints, as float32 in C order, converted once from the
+// scene's extra arrays so that encoding a frame only copies: qpos (N, T, nq) and qvel (N, T, nv)
+// of a retargeted scene, and every other float32 extra array of shape (N, T, ...) (a
+// retargeted scene's retarget_error_m (N, T, 22)).
 struct SceneTrajectories {
   int num_people = 0;      // N
   int64_t num_frames = 0;  // T
-  uint32_t nq = 0;
+  uint32_t nq = 0;         // 0: no qpos / qvel
   uint32_t nv = 0;
   std::vector<float> qpos;  // (N, T, nq)
   std::vector<float> qvel;  // (N, T, nv)
+  std::vector<FrameArray> arrays;
+  std::vector<std::vector<float>> array_values;  // per array: (N, T, prod(shape))
+  std::vector<std::string> not_streamed;  // extra arrays of another shape or dtype (named in
+                                          // the header, absent from recordings)
+  size_t array_floats() const;  // per person and frame, all arrays
 };
 
-// The scene's extra arrays "qpos" (N, T, nq) and "qvel" (N, T, nv), or nullopt when it has
-// neither. Throws Error("<where>: ...") when only one is there or the shapes do not fit.
+// The scene's streamed extra arrays, or nullopt when it has none (joints only). Throws
+// Error("<where>: ...") when only one of qpos / qvel is there or their shapes do not fit.
 std::optional<SceneTrajectories> scene_trajectories(const Scene& scene, std::string_view where);
 
 // One encoded frame message: header and payload parts. Reused between frames, the payload
@@ -117,6 +136,7 @@ struct DecodedFrame {
   std::vector<float> joints;  // (N, 22, 3) metres, world frame W
   std::vector<float> qpos;    // (N, nq), empty without
   std::vector<float> qvel;    // (N, nv), empty without
+  std::vector<float> arrays;  // the frame arrays: for each, (N, prod(shape)); empty without
 };
 
 // Decodes a frame message into out (its vectors keep their capacity); checks the header, that
@@ -144,6 +164,11 @@ struct SceneHeader {
   std::string model;  // "" = none (null on the wire)
   nlohmann::json source = nlohmann::json::object();
   nlohmann::json humanoid_recipes;  // N recipes (retarget/ik.h) or null
+  // The rest of the scene file, so that a recording can rebuild it: its further meta.json keys
+  // and the names and per-frame shapes of the arrays streamed after qpos / qvel.
+  nlohmann::json extra_meta = nlohmann::json::object();
+  std::vector<FrameArray> frame_arrays;
+  std::vector<std::string> not_streamed;
 };
 
 // The header of a scene (with its qpos / qvel sizes from the trajectories, or none) and its

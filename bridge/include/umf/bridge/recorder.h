@@ -6,11 +6,11 @@
 // stream ends). Frames are kept by frame index; a frame received twice (a looping playback)
 // keeps the later sequence's copy, which carries the same values.
 //
-// The rebuilt scene has the header's texts, seed, model and source, every person's joints at
-// the header's fps, and, for a retargeted stream, the extra arrays "qpos" (N, T, nq) and "qvel"
-// (N, T, nv) float32 with extra_meta "qpos_names" / "qvel_names" / "humanoid_recipes" as
-// `umf retarget` writes them: a full playback records to the source scene bit for bit (less
-// what the stream does not carry: retarget_error_m, the humanoids' MJCF).
+// The rebuilt scene has the header's texts, seed, model, source and extra_meta, every person's
+// joints at the header's fps, and, for a retargeted stream, the extra arrays "qpos" (N, T, nq)
+// and "qvel" (N, T, nv) float32 with extra_meta "qpos_names" / "qvel_names" /
+// "humanoid_recipes", plus the header's frame_arrays (N, T, ...) float32: a full playback
+// records to the source scene file bit for bit (unless the header lists arrays as not_streamed).
 #pragma once
 
 #include <cstdint>
@@ -45,6 +45,7 @@ class SceneRecorder {
   std::vector<float> joints_;               // (N, T, 22, 3)
   std::vector<float> qpos_;                 // (N, T, nq)
   std::vector<float> qvel_;                 // (N, T, nv)
+  std::vector<std::vector<float>> arrays_;  // per frame array: (N, T, k)
   std::vector<uint64_t> frame_sequence_;    // per frame index: sequence stored, or kNone
   std::unordered_set<uint64_t> sequences_;  // distinct sequence numbers received
   uint64_t lowest_sequence_ = 0, highest_sequence_ = 0;

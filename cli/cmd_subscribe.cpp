@@ -1,0 +1,150 @@
+// `umf subscribe [--pub EP] [--ctl EP] [--scene ID] [--play] [--print] [--record OUT.npz]`:
+// a bridge client (bridge/include/umf/bridge/client.h) that receives a stream, prints it and
+// records it.
+//
+// With --scene it waits for the scene's header (the server sends it to every new subscription,
+// so after it nothing of the playback can be missed), sends `play` when --play is given, and
+// ends at the scene's umf.end message. --record writes the received scene (.npz, atomically);
+// a full playback records to the source file bit for bit. A recording with frames missing is
+// an error, and nothing is written. Without --scene it follows every scene until --frames,
+// --timeout or Ctrl-C.
+#include <csignal>
+#include <cstdio>
+#include <memory>
+
+#include "cli_util.h"
+#include "commands.h"
+#include "umf/bridge/client.h"
+#include "umf/bridge/recorder.h"
+#include "umf/bridge/server.h"
+#include "umf/motion/error.h"
+
+namespace umf::cli {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct SubscribeCommandOptions {
+  std::string pub = bridge::kDefaultPubEndpoint;
+  std::string ctl = bridge::kDefaultCtlEndpoint;
+  std::string scene;
+  bool play = false;
+  bool print = false;
+  std::string record;
+  std::string curve;
+  int64_t max_frames = 0;
+  double timeout_s = 10.0;
+};
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void interrupt(int) { g_interrupted = 1; }
+
+void print_frame(const bridge::StreamMessage& m) {
+  const bridge::FrameHeader& f = m.frame.header;
+  std::printf("%s frame %llu t %.3f seq %llu", m.scene.c_str(),
+              static_cast<unsigned long long>(f.frame_index), f.time_s,
+              static_cast<unsigned long long>(f.sequence));
+  for (uint32_t n = 0; n < f.num_people; ++n) {
+    const Eigen::Vector3f p = bridge::frame_joint(m.frame, static_cast<int>(n), 0);
+    std::printf("  p%u pelvis (%.3f, %.3f, %.3f)", n, p.x(), p.y(), p.z());
+  }
+  if (m.missed > 0) std::printf("  [%llu missed]", static_cast<unsigned long long>(m.missed));
+  std::printf("\n");
+}
+
+std::chrono::milliseconds wait_of(const SubscribeCommandOptions& o) {
+  return o.timeout_s > 0 ? std::chrono::milliseconds(static_cast<int64_t>(o.timeout_s * 1e3))
+                         : std::chrono::milliseconds(24h);
+}
+
+int run_subscribe(const SubscribeCommandOptions& o) {
+  if ((o.play || !o.record.empty()) && o.scene.empty())
+    fail(o.play ? "--play" : "--record " + o.record, "needs --scene ID");
+  bridge::ClientOptions client;
+  if (!o.curve.empty()) client.curve = bridge::read_client_keys(o.curve);
+  bridge::Subscriber sub(o.pub, client);
+  std::optional<bridge::SceneRecorder> recorder;
+  if (o.scene.empty()) {
+    sub.subscribe_all_scenes();
+  } else {
+    sub.subscribe_scene(o.scene);
+    const bridge::SceneHeader header = sub.wait_for_header(o.scene, wait_of(o));
+    std::fprintf(stderr, "scene '%s': %d people, %lld frames at %g fps%s\n", o.scene.c_str(),
+                 header.num_people, static_cast<long long>(header.num_frames), header.fps,
+                 header.nq > 0 ? ", retargeted" : "");
+    if (!o.record.empty()) recorder.emplace(header, o.pub + " scene " + o.scene);
+    if (o.play) {
+      bridge::ControlClient control(o.ctl, client);
+      control.request(nlohmann::json{{"cmd", "play"}, {"scene", o.scene}});
+    }
+  }
+  std::signal(SIGINT, interrupt);
+  std::signal(SIGTERM, interrupt);
+  bridge::StreamMessage m;
+  int64_t frames = 0;
+  bool ended = false;
+  auto last_message = bridge::Clock::now();
+  while (!g_interrupted && !ended && (o.max_frames == 0 || frames < o.max_frames)) {
+    if (!sub.receive(m, std::min(wait_of(o), std::chrono::milliseconds(200)))) {
+      if (bridge::Clock::now() - last_message < wait_of(o)) continue;
+      if (recorder) fail(o.pub, "no message for " + std::to_string(o.timeout_s) + " s");
+      break;
+    }
+    last_message = m.received;
+    if (m.kind == bridge::MessageKind::kFrame) {
+      ++frames;
+      if (o.print) print_frame(m);
+      if (recorder) recorder->add(m.frame);
+    } else if (m.kind == bridge::MessageKind::kScene && recorder &&
+               bridge::scene_header_text(m.header) !=
+                   bridge::scene_header_text(recorder->header())) {
+      recorder.emplace(m.header, o.pub + " scene " + o.scene);  // loaded anew: start over
+    } else if (m.kind == bridge::MessageKind::kEnd) {
+      if (o.print)
+        std::printf("%s end (%s): %llu frames sent\n", m.scene.c_str(), m.end.reason.c_str(),
+                    static_cast<unsigned long long>(m.end.frames_sent));
+      ended = !o.scene.empty();
+    }
+  }
+  std::fflush(stdout);
+  const uint64_t missed = o.scene.empty() ? 0 : sub.missed_messages(o.scene);
+  std::fprintf(stderr, "received %lld frame messages%s\n", static_cast<long long>(frames),
+               o.scene.empty() ? "" : (", " + std::to_string(missed) + " missed").c_str());
+  if (recorder) {
+    if (!recorder->complete())
+      fail("--record " + o.record, std::to_string(recorder->frames_missing()) + " of " +
+                                       std::to_string(recorder->header().num_frames) +
+                                       " frames never arrived; nothing written");
+    write_scene_and_report(o.record, recorder->scene());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_subscribe(Registry& registry) {
+  auto o = std::make_shared<SubscribeCommandOptions>();
+  CLI::App* cmd = registry.add(registry.app(), "subscribe",
+                               "Receive a `umf serve` stream: print it, record it to a scene file",
+                               [o] { return run_subscribe(*o); });
+  cmd->add_option("--pub", o->pub, "Data endpoint of the server")
+      ->default_val(bridge::kDefaultPubEndpoint);
+  cmd->add_option("--ctl", o->ctl, "Control endpoint of the server (for --play)")
+      ->default_val(bridge::kDefaultCtlEndpoint);
+  cmd->add_option("--scene", o->scene, "Follow one scene and stop at its end (default: all)");
+  cmd->add_flag("--play", o->play, "With --scene: ask the server to play it once subscribed");
+  cmd->add_flag("--print", o->print, "Print a line per frame (and per end message)");
+  cmd->add_option("--record", o->record,
+                  "With --scene: write the received scene (.npz) when its playback ends");
+  cmd->add_option("--curve", o->curve, "CurveZMQ key folder (server.pub, client.pub, client.key)")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--frames", o->max_frames, "Stop after this many frame messages (0: no limit)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 40));
+  cmd->add_option("--timeout", o->timeout_s,
+                  "Stop after this many seconds without a message (0: never); with --record an "
+                  "error")
+      ->default_val(10.0)
+      ->check(CLI::Range(0.0, 86400.0));
+}
+
+}  // namespace umf::cli
