@@ -9,7 +9,8 @@ function(umf_add_module_tests module)
   add_executable(umf_${module}_tests ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/common/test_paths.cpp
                                      ${CMAKE_CURRENT_SOURCE_DIR}/common/python.cpp
                                      ${CMAKE_CURRENT_SOURCE_DIR}/common/fixtures.cpp
-                                     ${CMAKE_CURRENT_SOURCE_DIR}/common/cli_run.cpp)
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/common/cli_run.cpp
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/common/child_process.cpp)
   target_include_directories(umf_${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
   target_link_libraries(umf_${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_compile_definitions(umf_${module}_tests PRIVATE
@@ -42,4 +43,13 @@ endif()
 umf_add_module_tests(cli umf::motion umf::generator)
 if(TARGET umf_bridge)
   umf_add_module_tests(bridge umf::bridge)
+  add_dependencies(umf_bridge_tests umf)  # the cross-process tests run `umf serve`
+  if(TARGET umf_pd_controller)  # and the example controller against it
+    add_dependencies(umf_bridge_tests umf_pd_controller)
+    target_compile_definitions(umf_bridge_tests PRIVATE
+      UMF_PD_CONTROLLER_PATH="$<TARGET_FILE:umf_pd_controller>")
+  endif()
+endif()
+if(TARGET umf_pd_tracker)  # the example controller's tracker (examples/pd_controller)
+  umf_add_module_tests(examples umf_pd_tracker umf::sim umf::retarget umf::bridge)
 endif()
