@@ -1,4 +1,5 @@
-// `umf subscribe [--pub EP] [--ctl EP] [--scene ID] [--play] [--print] [--record OUT.npz]`:
+// `umf subscribe [--pub EP] [--ctl EP] [--scene ID] [--play [--rate R]] [--print]
+// [--record OUT.npz]`:
 // a bridge client (bridge/include/umf/bridge/client.h) that receives a stream, prints it and
 // records it.
 //
@@ -29,6 +30,7 @@ struct SubscribeCommandOptions {
   std::string ctl = bridge::kDefaultCtlEndpoint;
   std::string scene;
   bool play = false;
+  double rate = 1.0;
   bool print = false;
   std::string record;
   std::string curve;
@@ -75,7 +77,7 @@ int run_subscribe(const SubscribeCommandOptions& o) {
     if (!o.record.empty()) recorder.emplace(header, o.pub + " scene " + o.scene);
     if (o.play) {
       bridge::ControlClient control(o.ctl, client);
-      control.request(nlohmann::json{{"cmd", "play"}, {"scene", o.scene}});
+      control.request(nlohmann::json{{"cmd", "play"}, {"scene", o.scene}, {"rate", o.rate}});
     }
   }
   std::signal(SIGINT, interrupt);
@@ -132,7 +134,11 @@ void register_subscribe(Registry& registry) {
   cmd->add_option("--ctl", o->ctl, "Control endpoint of the server (for --play)")
       ->default_val(bridge::kDefaultCtlEndpoint);
   cmd->add_option("--scene", o->scene, "Follow one scene and stop at its end (default: all)");
-  cmd->add_flag("--play", o->play, "With --scene: ask the server to play it once subscribed");
+  CLI::Option* play = cmd->add_flag("--play", o->play, "With --scene: ask the server to play it once subscribed");
+  cmd->add_option("--rate", o->rate, "With --play: the playback rate multiplier")
+      ->default_val(1.0)
+      ->check(CLI::Range(0.001, 100.0))
+      ->needs(play);
   cmd->add_flag("--print", o->print, "Print a line per frame (and per end message)");
   cmd->add_option("--record", o->record,
                   "With --scene: write the received scene (.npz) when its playback ends");
