@@ -1,7 +1,6 @@
 // CurveZMQ key files (keys.h).
 #include "umf/bridge/keys.h"
 
-#include <sys/stat.h>
 #include <zmq.h>
 
 #include <fstream>
@@ -24,8 +23,7 @@ bool z85_key_decodes(const std::string& key) {
 }
 
 void write_key(const fs::path& path, const std::string& key, bool secret) {
-  write_file_atomic(path, key + "\n");
-  if (secret && ::chmod(path.c_str(), 0600) != 0) fail(path.string(), "cannot make it private");
+  write_file_atomic(path, key + "\n", secret ? 0600 : 0644);
 }
 
 }  // namespace

@@ -61,9 +61,9 @@ fs::path temp_path_for(const fs::path& path) {
 
 // Writes all bytes to a new file and fsyncs it; returns an error text, empty on success. A file
 // it created is removed again on failure (one it could not create is not ours to remove).
-std::string write_and_sync(const fs::path& temp, std::span<const uint8_t> bytes) {
+std::string write_and_sync(const fs::path& temp, std::span<const uint8_t> bytes, unsigned mode) {
   // O_EXCL: never write through a file (or link) that someone else created under this name.
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
   if (fd < 0) return "cannot create temporary file: " + errno_text(errno);
   std::string problem;
   size_t done = 0;
@@ -92,7 +92,7 @@ std::vector<uint8_t> read_file_bytes(const fs::path& path) {
 
 std::string read_file_text(const fs::path& path) { return read_whole<std::string>(path); }
 
-void write_file_atomic(const fs::path& path, std::span<const uint8_t> bytes) {
+void write_file_atomic(const fs::path& path, std::span<const uint8_t> bytes, unsigned mode) {
   const std::string where = path.string();
   if (path.filename().empty()) fail(where, "cannot write: not a file name");
   const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
@@ -102,7 +102,7 @@ void write_file_atomic(const fs::path& path, std::span<const uint8_t> bytes) {
   if (fs::is_directory(path, ec)) fail(where, "cannot write: is a directory");
 
   const fs::path temp = temp_path_for(path);
-  const std::string problem = write_and_sync(temp, bytes);
+  const std::string problem = write_and_sync(temp, bytes, mode);
   if (!problem.empty()) fail(where, problem);
   fs::rename(temp, path, ec);
   if (ec) {
@@ -112,9 +112,10 @@ void write_file_atomic(const fs::path& path, std::span<const uint8_t> bytes) {
   }
 }
 
-void write_file_atomic(const fs::path& path, const std::string& text) {
+void write_file_atomic(const fs::path& path, const std::string& text, unsigned mode) {
   write_file_atomic(
-      path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
+      path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()),
+      mode);
 }
 
 }  // namespace umf
