@@ -95,6 +95,7 @@ const std::vector<Benchmark>& benchmarks() {
       corpus_benchmark(),
       retarget_benchmark(),
       sim_benchmark(),
+      bridge_benchmark(),
   };
   return all;
 }

@@ -7,6 +7,9 @@
 #include <thread>
 #include <vector>
 #include <zmq.hpp>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 
 #include "sockets.h"
 #include "umf/bridge/protocol.h"
@@ -420,7 +423,31 @@ struct Server::Impl {
     return true;
   }
 
+  // Linux wakes a sleeping thread up to its timer slack (50 us by default) late, to batch
+  // wake-ups; the loop's sub-millisecond sleeps want their deadline, so run() asks for 1 ns and
+  // gives the caller's thread its slack back afterwards.
+  struct PreciseSleeps {
+#ifdef __linux__
+    int previous = prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0);
+    PreciseSleeps() { prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0); }
+    ~PreciseSleeps() {
+      if (previous > 0) prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(previous), 0, 0, 0);
+    }
+#endif
+  };
+
+  // Under a millisecond to go: zmq_poll cannot wait that precisely. A sleep wakes some tens of
+  // microseconds late on a busy or virtual machine, so it aims kSpinWindow early and the rest
+  // is spun (at 30 Hz that is well under 1 % of a core).
+  static void sleep_until_precisely(Clock::time_point wake) {
+    constexpr auto kSpinWindow = std::chrono::microseconds(100);
+    if (wake - Clock::now() > kSpinWindow) std::this_thread::sleep_until(wake - kSpinWindow);
+    while (Clock::now() < wake) {
+    }
+  }
+
   void run() {
+    const PreciseSleeps precise;
     next_heartbeat = Clock::now();
     while (!stopping.load()) {
       Clock::time_point now = Clock::now();
@@ -435,9 +462,8 @@ struct Server::Impl {
       const Clock::time_point wake = next_wake(now);
       if (wake - now >= std::chrono::milliseconds(1)) {
         serve_sockets(wake - now);
-      } else if (!serve_sockets(std::chrono::nanoseconds(0)) && wake > Clock::now()) {
-        // under a millisecond to go: zmq_poll cannot wait that precisely, a sleep can
-        std::this_thread::sleep_until(wake);
+      } else if (!serve_sockets(std::chrono::nanoseconds(0))) {
+        sleep_until_precisely(wake);
       }
     }
     for (auto& [id, s] : scenes)

@@ -34,6 +34,9 @@ const Benchmark& retarget_benchmark();
 // The simulator benchmark: kinematic scoring, physics, rendering (sim_bench.cpp).
 const Benchmark& sim_benchmark();
 
+// The bridge benchmark: throughput against raw cppzmq, fan-out, latency (bridge_bench.cpp).
+const Benchmark& bridge_benchmark();
+
 // Every registered benchmark, in a fixed order.
 const std::vector<Benchmark>& benchmarks();
 

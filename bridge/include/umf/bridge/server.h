@@ -3,8 +3,9 @@
 //
 // One thread runs everything (run()): control requests, subscriptions, frames due, heartbeats
 // and, with CurveZMQ, the ZAP handler. Frames are paced against absolute deadlines (playback.h):
-// the loop polls its sockets until less than a millisecond is left and sleeps the rest, so a
-// frame leaves within tens of microseconds of its deadline while control stays responsive.
+// the loop polls its sockets until less than a millisecond is left, then sleeps and spins the
+// last 100 us, so a frame leaves close to its deadline (docs/BENCHMARKS.md measures how close)
+// while control stays responsive.
 // As-fast playbacks send in bursts of kBurstFrames per scene between polls.
 //
 // Never blocking: data messages are sent with ZMQ_DONTWAIT; a subscriber whose queue is full
