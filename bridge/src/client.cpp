@@ -41,12 +41,7 @@ struct ControlClient::Impl {
                            " ms (is `umf serve` running there, with the same --curve keys?)");
       }
       std::vector<zmq::message_t> parts;
-      for (bool more = true; more;) {
-        zmq::message_t part;
-        (void)socket.recv(part);
-        more = part.more();
-        parts.push_back(std::move(part));
-      }
+      detail::receive_parts(socket, parts);
       // [empty delimiter][reply]; anything else is not from a umf server: keep waiting
       if (parts.size() == 2 && parts[0].size() == 0) return std::string(view_of(parts[1]));
     }
@@ -114,18 +109,7 @@ struct Subscriber::Impl {
   }
 
   // Reads one multipart message; false when none is waiting.
-  bool read_message() {
-    parts.clear();
-    zmq::message_t part;
-    if (!socket.recv(part, zmq::recv_flags::dontwait)) return false;
-    parts.push_back(std::move(part));
-    while (parts.back().more()) {
-      zmq::message_t next;
-      (void)socket.recv(next);
-      parts.push_back(std::move(next));
-    }
-    return true;
-  }
+  bool read_message() { return detail::receive_parts(socket, parts); }
 
   // Decodes parts into out; false for a message of a scene (prefix match) not subscribed.
   bool decode(StreamMessage& out) {

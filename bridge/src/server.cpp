@@ -53,16 +53,9 @@ struct LoadedScene {
   }
 };
 
-std::vector<zmq::message_t> receive_parts(zmq::socket_t& socket) {
+std::vector<zmq::message_t> take_message(zmq::socket_t& socket) {
   std::vector<zmq::message_t> parts;
-  zmq::message_t part;
-  if (!socket.recv(part, zmq::recv_flags::dontwait)) return parts;
-  parts.push_back(std::move(part));
-  while (parts.back().more()) {
-    zmq::message_t next;
-    (void)socket.recv(next);
-    parts.push_back(std::move(next));
-  }
+  detail::receive_parts(socket, parts);
   return parts;
 }
 
@@ -129,7 +122,7 @@ struct Server::Impl {
   }
 
   void answer_zap() {
-    std::vector<zmq::message_t> request = receive_parts(zap);
+    std::vector<zmq::message_t> request = take_message(zap);
     if (request.empty()) return;
     // [version][request id][domain][address][identity][mechanism][credentials...]
     const bool accepted = request.size() == 7 && view_of(request[0]) == "1.0" &&
@@ -195,7 +188,7 @@ struct Server::Impl {
 
   // A subscription message: byte 1 (subscribe) or 0 (unsubscribe), then the topic prefix.
   void answer_subscription() {
-    std::vector<zmq::message_t> parts = receive_parts(pub);
+    std::vector<zmq::message_t> parts = take_message(pub);
     if (parts.size() != 1 || parts[0].size() == 0) return;
     const std::string_view message = view_of(parts[0]);
     if (message[0] != 1) return;
@@ -211,7 +204,7 @@ struct Server::Impl {
   // ---- control ------------------------------------------------------------------------------
 
   void answer_control() {
-    std::vector<zmq::message_t> parts = receive_parts(ctl);
+    std::vector<zmq::message_t> parts = take_message(ctl);
     if (parts.size() < 2) return;  // no identity: cannot answer
     // [identity][empty delimiter (REQ, DEALER as documented)][request]; a DEALER that sends no
     // delimiter gets its reply without one.

@@ -36,6 +36,20 @@ void connect_endpoint(zmq::socket_t& socket, const std::string& endpoint) {
   }
 }
 
+bool receive_parts(zmq::socket_t& socket, std::vector<zmq::message_t>& parts) {
+  parts.clear();
+  zmq::message_t part;
+  if (!socket.recv(part, zmq::recv_flags::dontwait)) return false;
+  parts.push_back(std::move(part));
+  // the rest of a multipart message is there once its first part is
+  while (parts.back().more()) {
+    zmq::message_t next;
+    (void)socket.recv(next);
+    parts.push_back(std::move(next));
+  }
+  return true;
+}
+
 long poll_ms(std::chrono::nanoseconds wait) {
   return std::max<long>(0, std::chrono::duration_cast<std::chrono::milliseconds>(wait).count());
 }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <string>
 #include <string_view>
+#include <vector>
 #include <zmq.hpp>
 
 #include "umf/bridge/keys.h"
@@ -23,6 +24,10 @@ void connect_endpoint(zmq::socket_t& socket, const std::string& endpoint);
 
 // Milliseconds for zmq_poll: rounded down (so a wait never overshoots), at least 0.
 long poll_ms(std::chrono::nanoseconds wait);
+
+// Takes one whole multipart message off the socket into `parts` (cleared first); false (and
+// `parts` empty) when none is waiting.
+bool receive_parts(zmq::socket_t& socket, std::vector<zmq::message_t>& parts);
 
 // The bytes of a message part.
 inline std::string_view view_of(const zmq::message_t& part) {

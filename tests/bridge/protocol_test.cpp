@@ -313,6 +313,67 @@ TEST(ProtocolFrame, RoundTripsARetargetedScene) {
   }
 }
 
+// A scene with a further per-frame array (as `umf retarget` adds retarget_error_m) and one that
+// cannot be streamed (float64).
+Scene scene_with_arrays(int N, int64_t T) {
+  Scene scene = synthetic_scene(N, T, true);
+  NpyArray error;
+  error.shape = {N, T, 22};
+  for (int64_t i = 0; i < N * T * 22; ++i) error.data.push_back(0.25f * static_cast<float>(i));
+  scene.extra_arrays["retarget_error_m"] = std::move(error);
+  NpyArray f64;
+  f64.shape = {N, T, 3};
+  f64.dtype = DType::kFloat64;
+  f64.data.assign(N * T * 3, 0.1);
+  scene.extra_arrays["precise"] = std::move(f64);
+  scene.extra_meta["humanoids"] = json::array({"<mujoco/>", "<mujoco/>"});
+  return scene;
+}
+
+TEST(ProtocolFrame, FrameArraysFollowQposAndQvel) {
+  const Scene scene = scene_with_arrays(2, 5);
+  const auto tr = scene_trajectories(scene, "test");
+  ASSERT_TRUE(tr.has_value());
+  ASSERT_EQ(tr->arrays.size(), 1u);
+  EXPECT_EQ(tr->arrays[0], (FrameArray{"retarget_error_m", {22}}));
+  EXPECT_EQ(tr->not_streamed, std::vector<std::string>{"precise"});
+  const EncodedFrame e = encode_frame(scene, &*tr, 3, 3, 0.1);
+  EXPECT_EQ(e.payload.size(), 4u * 2 * (66 + kNq + kNv + 22));
+  const DecodedFrame d = decode_frame(e.header, e.payload, "test");
+  EXPECT_EQ(d.header.flags, kFrameHasQpos | kFrameHasArrays);
+  ASSERT_EQ(d.arrays.size(), 44u);
+  for (int n = 0; n < 2; ++n)
+    for (int j = 0; j < 22; ++j)
+      EXPECT_EQ(d.arrays[n * 22 + j], 0.25f * static_cast<float>((n * 5 + 3) * 22 + j));
+  EXPECT_EQ(d.qvel.size(), 2u * kNv);  // the arrays are not read as qvel
+
+  // the flag needs a whole number of extra floats per person, and extra bytes need the flag
+  std::vector<uint8_t> odd = e.payload;
+  odd.resize(odd.size() - 4);
+  EXPECT_NE(error_of([&] { decode_frame(e.header, odd, "sub"); }).find("plus frame arrays"),
+            std::string::npos);
+  const Scene retargeted = synthetic_scene(2, 5, true);
+  const auto qpos_only = scene_trajectories(retargeted, "t");
+  EncodedFrame plain = encode_frame(retargeted, &*qpos_only, 3, 3, 0.1);
+  plain.payload.resize(plain.payload.size() + 8);
+  EXPECT_NE(error_of([&] { decode_frame(plain.header, plain.payload, "sub"); }).find("announces"),
+            std::string::npos);
+}
+
+TEST(ProtocolRecorder, FrameArraysAndExtraMetaComeBack) {
+  Scene source = scene_with_arrays(2, 7);
+  const SceneHeader header = header_of(source, "pair");
+  EXPECT_EQ(header.extra_meta["humanoids"].size(), 2u);
+  EXPECT_EQ(header.not_streamed, std::vector<std::string>{"precise"});
+  SceneRecorder recorder(header, "sub");
+  for (const DecodedFrame& f : stream_of(source)) recorder.add(f);
+  source.extra_arrays.erase("precise");  // not streamed: the one thing a recording lacks
+  const auto dir = test::scratch_dir();
+  scene_write(dir / "source.npz", source);
+  scene_write(dir / "recorded.npz", recorder.scene());
+  EXPECT_EQ(file_bytes(dir / "recorded.npz"), file_bytes(dir / "source.npz"));
+}
+
 TEST(ProtocolFrame, ReusedBuffersDoNotReallocate) {
   const Scene scene = synthetic_scene(2, 10, true);
   const auto tr = scene_trajectories(scene, "test");

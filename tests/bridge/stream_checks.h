@@ -68,6 +68,14 @@ inline Scene synthetic_scene(int N, int64_t T, bool retargeted, uint32_t seed = 
   return scene;
 }
 
+// CurveZMQ client keys on a raw socket (the tests' own sockets beside the client library).
+inline void set_client_curve(zmq::socket_t& socket, const Endpoints& e) {
+  if (!e.curve) return;
+  socket.set(zmq::sockopt::curve_serverkey, e.curve->server_public);
+  socket.set(zmq::sockopt::curve_publickey, e.curve->client_public);
+  socket.set(zmq::sockopt::curve_secretkey, e.curve->client_secret);
+}
+
 inline json play(ControlClient& control, const std::string& id, double rate, bool loop = false) {
   return control.request(json{{"cmd", "play"}, {"scene", id}, {"rate", rate}, {"loop", loop}});
 }
@@ -243,11 +251,7 @@ inline void check_malformed_requests(const Endpoints& e, const std::string& id) 
   zmq::socket_t dealer(context, zmq::socket_type::dealer);
   dealer.set(zmq::sockopt::linger, 0);
   dealer.set(zmq::sockopt::rcvtimeo, 5000);
-  if (e.curve) {
-    dealer.set(zmq::sockopt::curve_serverkey, e.curve->server_public);
-    dealer.set(zmq::sockopt::curve_publickey, e.curve->client_public);
-    dealer.set(zmq::sockopt::curve_secretkey, e.curve->client_secret);
-  }
+  set_client_curve(dealer, e);
   dealer.connect(e.ctl);
   dealer.send(zmq::message_t(), zmq::send_flags::sndmore);
   dealer.send(zmq::str_buffer(R"({"cmd": "status"})"), zmq::send_flags::sndmore);
@@ -270,11 +274,7 @@ inline void check_stalled_subscriber(const Endpoints& e, const std::string& id) 
   zmq::socket_t stalled(context, zmq::socket_type::sub);
   stalled.set(zmq::sockopt::rcvhwm, 10);
   stalled.set(zmq::sockopt::linger, 0);
-  if (e.curve) {
-    stalled.set(zmq::sockopt::curve_serverkey, e.curve->server_public);
-    stalled.set(zmq::sockopt::curve_publickey, e.curve->client_public);
-    stalled.set(zmq::sockopt::curve_secretkey, e.curve->client_secret);
-  }
+  set_client_curve(stalled, e);
   stalled.set(zmq::sockopt::subscribe, "umf.frame.");
   stalled.connect(e.pub);
   {
