@@ -75,6 +75,11 @@ int run_serve(const ServeCommandOptions& o) {
   for (size_t i = 0; i < o.files.size(); ++i) {
     server.load_file(o.files[i], ids[i]);
     lines.push_back("  scene '" + ids[i] + "' from " + o.files[i]);
+    for (const std::string& name : server.header_of(ids[i])->not_streamed)
+      std::fprintf(stderr,
+                   "warning: %s: array '%s' is not streamed (only float32 arrays of shape (N, T, "
+                   "...) are); recordings will lack it\n",
+                   o.files[i].c_str(), name.c_str());
   }
   std::printf("umf serve: data on %s, control on %s%s\n", server.pub_endpoint().c_str(),
               server.ctl_endpoint().c_str(), o.curve.empty() ? "" : " (CurveZMQ)");

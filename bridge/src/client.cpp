@@ -74,6 +74,13 @@ nlohmann::json ControlClient::request(const ControlRequest& request) {
                      impl_->endpoint + ": " + std::string(command_name(request.cmd)));
 }
 
+SceneHeader ControlClient::snapshot_header(std::string_view scene) {
+  const nlohmann::json reply = request(nlohmann::json{{"cmd", "snapshot"}, {"scene", scene}});
+  if (!reply.contains("header"))
+    fail(impl_->endpoint + ": snapshot", "the reply has no scene header");
+  return scene_header_from_json(reply["header"], impl_->endpoint + ": snapshot");
+}
+
 // ---- Subscriber -----------------------------------------------------------------------------
 
 namespace {

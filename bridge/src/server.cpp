@@ -37,6 +37,7 @@ struct LoadedScene {
   std::string id;
   Scene scene;
   std::optional<SceneTrajectories> trajectories;
+  SceneHeader header;
   std::string header_text;  // the umf.scene.<id> message
   json header_json;
   std::string frame_topic, scene_topic, end_topic;
@@ -347,10 +348,9 @@ struct Server::Impl {
     scene_validate(scene, where);
     auto s = std::make_unique<LoadedScene>(std::move(scene), id);
     s->trajectories = scene_trajectories(s->scene, where);
-    const SceneHeader header =
-        scene_header(s->scene, id, s->trajectories ? &*s->trajectories : nullptr, where);
-    s->header_json = scene_header_json(header);
-    s->header_text = scene_header_text(header);
+    s->header = scene_header(s->scene, id, s->trajectories ? &*s->trajectories : nullptr, where);
+    s->header_json = scene_header_json(s->header);
+    s->header_text = scene_header_text(s->header);
     s->frame_topic = frame_topic(id);
     s->scene_topic = scene_topic(id);
     s->end_topic = end_topic(id);
@@ -479,6 +479,11 @@ std::string Server::load_file(const std::filesystem::path& path, std::string id)
 
 std::string Server::load_scene(Scene scene, std::string id) {
   return impl_->load(std::move(scene), id);
+}
+
+const SceneHeader* Server::header_of(std::string_view id) const {
+  const auto it = impl_->scenes.find(std::string(id));
+  return it == impl_->scenes.end() ? nullptr : &it->second->header;
 }
 
 void Server::run() { impl_->run(); }

@@ -68,6 +68,9 @@ TEST(BridgeServer, PlaybackArrivesInOrderAndRecordsTheSourceFileBitForBit) {
   scene_write(dir / "pair.npz", synthetic_scene(2, 90, true));
   RunningServer s;
   EXPECT_EQ(s.server().load_file(dir / "pair.npz"), "pair");
+  ASSERT_NE(s.server().header_of("pair"), nullptr);
+  EXPECT_EQ(s.server().header_of("pair")->frame_arrays.size(), 1u);  // retarget_error_m
+  EXPECT_EQ(s.server().header_of("nope"), nullptr);
   s.start();
   const Scene recorded = play_and_record(s.endpoints(), "pair", 100.0);
   scene_write(dir / "recorded.npz", recorded);

@@ -143,8 +143,7 @@ inline void check_late_joiner(const Endpoints& e, const std::string& id) {
   EXPECT_EQ(m.frame.header.num_people, static_cast<uint32_t>(header.num_people));
   EXPECT_GT(m.frame.header.sequence, 4u);  // it joined mid-stream
   // and the snapshot command gives the same header
-  const json snapshot = control.request(json{{"cmd", "snapshot"}, {"scene", id}});
-  EXPECT_EQ(scene_header_from_json(snapshot["header"], "snapshot").num_frames, header.num_frames);
+  EXPECT_EQ(scene_header_text(control.snapshot_header(id)), scene_header_text(header));
   control.request(json{{"cmd", "stop"}, {"scene", id}});
 }
 
@@ -263,8 +262,7 @@ inline void check_malformed_requests(const Endpoints& e, const std::string& id) 
       << reply.to_string();
   // still serving: a whole playback arrives
   const Scene recorded = play_and_record(e, id, 100.0);
-  EXPECT_EQ(recorded.num_frames(), scene_header_from_json(
-      control.request(json{{"cmd", "snapshot"}, {"scene", id}})["header"], "t").num_frames);
+  EXPECT_EQ(recorded.num_frames(), control.snapshot_header(id).num_frames);
 }
 
 // A subscriber that never reads does not hold the others up: they get every frame of a

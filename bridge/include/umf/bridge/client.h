@@ -49,6 +49,9 @@ class ControlClient {
   nlohmann::json request(const nlohmann::json& request);
   nlohmann::json request(const ControlRequest& request);
 
+  // The header of a loaded scene (the `snapshot` command), checked.
+  SceneHeader snapshot_header(std::string_view scene);
+
   // Sends raw bytes as the request and returns the reply text as received (for tests and
   // tools). Throws Error only on timeout.
   std::string request_text(std::string_view bytes);

@@ -29,6 +29,7 @@
 #include "umf/bridge/control.h"
 #include "umf/bridge/keys.h"
 #include "umf/bridge/playback.h"
+#include "umf/bridge/protocol.h"
 #include "umf/motion/motion.h"
 
 namespace umf::bridge {
@@ -77,6 +78,10 @@ class Server {
   // command does; returns the id. Throws Error naming the file or scene.
   std::string load_file(const std::filesystem::path& path, std::string id = "");
   std::string load_scene(Scene scene, std::string id);
+
+  // The header a loaded scene is published with (nullptr when no such scene). Not thread-safe
+  // while run() goes on.
+  const SceneHeader* header_of(std::string_view id) const;
 
   // Serves until stop() is called (from any thread or a signal handler), then publishes
   // umf.end (reason "stopped") for every playback still running.
