@@ -2,6 +2,7 @@
 // this process's clients, by `umf subscribe` and by the example controller.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <fstream>
 
@@ -46,8 +47,10 @@ class ServeProcess : public ::testing::Test {
  protected:
   // One server for the suite: the retargeted CMU cut ("cmu"), a long and a big synthetic scene.
   static void SetUpTestSuite() {
-    // (test::scratch_dir() needs a running test)
-    dir_ = new fs::path(fs::temp_directory_path() / "umf-tests" / "ServeProcess.suite");
+    // (test::scratch_dir() needs a running test; CTest runs each test of the suite in its own
+    // process, side by side, so the folder is per process)
+    dir_ = new fs::path(fs::temp_directory_path() / "umf-tests" /
+                        ("ServeProcess.suite." + std::to_string(::getpid())));
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
     const fs::path bvh = test::cmu_bvh_cut(*dir_, 480);  // 4 s: 120 frames at 30 fps
@@ -63,6 +66,8 @@ class ServeProcess : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete serve_;
+    std::error_code ec;
+    fs::remove_all(*dir_, ec);
     delete cmu_;
     delete dir_;
   }
