@@ -1,0 +1,69 @@
+// Hyper-parameters of the UMF motion VAE (../shared/docs/UMF-method.md, section 1), read from
+// and written to JSON (models/configs/*.json; every checkpoint stores its config).
+//
+//   {"name": "umf-small", "fps": 30, "max_frames": 300,
+//    "width": 128, "layers": 5, "heads": 4, "ff": 256, "dropout": 0.1,
+//    "latent_tokens": 16, "latent_dim": 32, "latent_adapter": true,
+//    "loss": {"kl": 1e-4, "position": 1, "velocity": 30, "bone_length": 10, "foot_contact": 30},
+//    "train": {"batch": 32, "lr": 1e-4, "weight_decay": 0, "epochs": 40, "grad_clip": 1,
+//              "warmup_steps": 100, "crop_frames": 120, "seed": 1}}
+//
+// Reading is strict: every key is required except "name", unknown keys are errors, and sizes are
+// checked (width divisible by heads, layers odd, latent_dim == width without the adapter).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace umf::vae {
+
+struct VaeLossWeights {
+  float kl = 1e-4f;           // times KL(q || N(0, I)) averaged over latent elements (MLD, UMF)
+  float position = 1.f;       // decoded joint positions, mean squared error, m^2
+  float velocity = 30.f;      // frame-to-frame joint displacements (InterGen's VEL weight)
+  float bone_length = 10.f;   // bone lengths (InterGen's BL)
+  float foot_contact = 30.f;  // squared displacement of feet the data marks as in contact (FC)
+  bool operator==(const VaeLossWeights&) const = default;
+};
+
+struct VaeTrainConfig {
+  int batch = 32;             // person sequences per step
+  float lr = 1e-4f;           // AdamW, cosine decay to 0 over the run
+  float weight_decay = 0.f;
+  int epochs = 40;
+  float grad_clip = 1.f;      // global gradient norm
+  int warmup_steps = 100;
+  int crop_frames = 120;      // random crops of at most this many feature rows (speed)
+  uint64_t seed = 1;
+  bool operator==(const VaeTrainConfig&) const = default;
+};
+
+struct VaeConfig {
+  std::string name = "umf-small";
+  double fps = 30.0;     // the features' frame rate (InterGen: 30)
+  int max_frames = 300;  // feature rows per sequence, at most (positional embeddings)
+  int width = 128;       // d: transformer width
+  int layers = 5;        // per SkipTransformer (encoder and decoder each), odd
+  int heads = 4;
+  int ff = 256;          // feed-forward width
+  float dropout = 0.1f;
+  int latent_tokens = 16;       // p
+  int latent_dim = 32;          // r (== width without the adapter)
+  bool latent_adapter = true;   // Linear(d -> r) / Linear(r -> d) around the latent
+  VaeLossWeights loss;
+  VaeTrainConfig train;
+
+  bool operator==(const VaeConfig&) const = default;
+};
+
+// Throws umf::Error("<where>: ...") naming the key at fault.
+VaeConfig vae_config_from_json(const nlohmann::json& json, const std::string& where);
+nlohmann::json vae_config_json(const VaeConfig& config);
+VaeConfig read_vae_config(const std::filesystem::path& path);
+
+// Checks sizes and ranges (also run by vae_config_from_json).
+void check_vae_config(const VaeConfig& config, const std::string& where);
+
+}  // namespace umf::vae

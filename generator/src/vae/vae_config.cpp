@@ -1,0 +1,168 @@
+// VAE hyper-parameters from and to JSON (vae_config.h).
+#include "umf/generator/vae/vae_config.h"
+
+#include <cmath>
+#include <set>
+
+#include "umf/motion/error.h"
+#include "umf/motion/io.h"
+
+namespace umf::vae {
+namespace {
+
+using nlohmann::json;
+
+// Strict object access: every key of `keys` must be there (unless optional) and nothing else.
+class Reader {
+ public:
+  Reader(const json& object, std::string where, std::set<std::string> keys)
+      : object_(object), where_(std::move(where)) {
+    if (!object.is_object()) fail(where_, "expected a JSON object");
+    for (const auto& [key, value] : object.items())
+      if (!keys.count(key)) fail(where_, "unknown key '" + key + "'");
+  }
+  const json& at(const std::string& key) const {
+    if (!object_.contains(key)) fail(where_, "missing key '" + key + "'");
+    return object_.at(key);
+  }
+  int integer(const std::string& key, int lo, int hi) const {
+    const json& v = at(key);
+    if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi)
+      fail(where_, "key '" + key + "': expected an integer in [" + std::to_string(lo) + ", " +
+                       std::to_string(hi) + "]");
+    return v.get<int>();
+  }
+  uint64_t unsigned64(const std::string& key) const {
+    const json& v = at(key);
+    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<int64_t>() >= 0))
+      fail(where_, "key '" + key + "': expected an integer >= 0");
+    return v.get<uint64_t>();
+  }
+  float number(const std::string& key, double lo, double hi) const {
+    const json& v = at(key);
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < lo ||
+        v.get<double>() > hi)
+      fail(where_, "key '" + key + "': expected a number in [" + std::to_string(lo) + ", " +
+                       std::to_string(hi) + "]");
+    return v.get<float>();
+  }
+  bool boolean(const std::string& key) const {
+    const json& v = at(key);
+    if (!v.is_boolean()) fail(where_, "key '" + key + "': expected true or false");
+    return v.get<bool>();
+  }
+  const std::string& where() const { return where_; }
+
+ private:
+  const json& object_;
+  std::string where_;
+};
+
+VaeLossWeights loss_from_json(const json& j, const std::string& where) {
+  const Reader r(j, where + ": loss", {"kl", "position", "velocity", "bone_length", "foot_contact"});
+  VaeLossWeights w;
+  w.kl = r.number("kl", 0, 1e6);
+  w.position = r.number("position", 0, 1e6);
+  w.velocity = r.number("velocity", 0, 1e6);
+  w.bone_length = r.number("bone_length", 0, 1e6);
+  w.foot_contact = r.number("foot_contact", 0, 1e6);
+  return w;
+}
+
+VaeTrainConfig train_from_json(const json& j, const std::string& where) {
+  const Reader r(j, where + ": train",
+                 {"batch", "lr", "weight_decay", "epochs", "grad_clip", "warmup_steps",
+                  "crop_frames", "seed"});
+  VaeTrainConfig t;
+  t.batch = r.integer("batch", 1, 4096);
+  t.lr = r.number("lr", 1e-8, 1);
+  t.weight_decay = r.number("weight_decay", 0, 1);
+  t.epochs = r.integer("epochs", 1, 100000);
+  t.grad_clip = r.number("grad_clip", 1e-6, 1e6);
+  t.warmup_steps = r.integer("warmup_steps", 0, 10000000);
+  t.crop_frames = r.integer("crop_frames", 2, 100000);
+  t.seed = r.unsigned64("seed");
+  return t;
+}
+
+}  // namespace
+
+void check_vae_config(const VaeConfig& c, const std::string& where) {
+  if (c.width % c.heads != 0)
+    fail(where, "width " + std::to_string(c.width) + " is not divisible by heads " +
+                    std::to_string(c.heads));
+  if (c.layers % 2 != 1)
+    fail(where, "layers must be odd (a SkipTransformer has a middle block), got " +
+                    std::to_string(c.layers));
+  if (!c.latent_adapter && c.latent_dim != c.width)
+    fail(where, "without the latent adapter latent_dim must equal width (" +
+                    std::to_string(c.width) + "), got " + std::to_string(c.latent_dim));
+  if (!(c.fps > 0 && c.fps <= 1000)) fail(where, "fps must lie in (0, 1000]");
+  if (c.train.crop_frames > c.max_frames)
+    fail(where, "train.crop_frames " + std::to_string(c.train.crop_frames) +
+                    " exceeds max_frames " + std::to_string(c.max_frames));
+}
+
+VaeConfig vae_config_from_json(const json& j, const std::string& where) {
+  const Reader r(j, where,
+                 {"name", "fps", "max_frames", "width", "layers", "heads", "ff", "dropout",
+                  "latent_tokens", "latent_dim", "latent_adapter", "loss", "train"});
+  VaeConfig c;
+  if (j.contains("name")) {
+    if (!j["name"].is_string() || j["name"].get<std::string>().empty())
+      fail(where, "key 'name': expected a non-empty string");
+    c.name = j["name"].get<std::string>();
+  }
+  c.fps = r.number("fps", 1e-3, 1000);
+  c.max_frames = r.integer("max_frames", 2, 10000);
+  c.width = r.integer("width", 1, 8192);
+  c.layers = r.integer("layers", 1, 63);
+  c.heads = r.integer("heads", 1, 256);
+  c.ff = r.integer("ff", 1, 65536);
+  c.dropout = r.number("dropout", 0, 0.9);
+  c.latent_tokens = r.integer("latent_tokens", 1, 1024);
+  c.latent_dim = r.integer("latent_dim", 1, 8192);
+  c.latent_adapter = r.boolean("latent_adapter");
+  c.loss = loss_from_json(r.at("loss"), where);
+  c.train = train_from_json(r.at("train"), where);
+  check_vae_config(c, where);
+  return c;
+}
+
+json vae_config_json(const VaeConfig& c) {
+  return {{"name", c.name},
+          {"fps", c.fps},
+          {"max_frames", c.max_frames},
+          {"width", c.width},
+          {"layers", c.layers},
+          {"heads", c.heads},
+          {"ff", c.ff},
+          {"dropout", c.dropout},
+          {"latent_tokens", c.latent_tokens},
+          {"latent_dim", c.latent_dim},
+          {"latent_adapter", c.latent_adapter},
+          {"loss",
+           {{"kl", c.loss.kl},
+            {"position", c.loss.position},
+            {"velocity", c.loss.velocity},
+            {"bone_length", c.loss.bone_length},
+            {"foot_contact", c.loss.foot_contact}}},
+          {"train",
+           {{"batch", c.train.batch},
+            {"lr", c.train.lr},
+            {"weight_decay", c.train.weight_decay},
+            {"epochs", c.train.epochs},
+            {"grad_clip", c.train.grad_clip},
+            {"warmup_steps", c.train.warmup_steps},
+            {"crop_frames", c.train.crop_frames},
+            {"seed", c.train.seed}}}};
+}
+
+VaeConfig read_vae_config(const std::filesystem::path& path) {
+  const std::string text = read_file_text(path);
+  const json j = json::parse(text, nullptr, false);
+  if (j.is_discarded()) fail(path.string(), "not valid JSON");
+  return vae_config_from_json(j, path.string());
+}
+
+}  // namespace umf::vae

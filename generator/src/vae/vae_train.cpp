@@ -1,0 +1,314 @@
+// Training the VAE (vae_train.h).
+#include "umf/generator/vae/vae_train.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <optional>
+#include <sstream>
+
+#include "umf/generator/data/dataset.h"
+#include "umf/generator/nn/optim.h"
+#include "umf/generator/nn/safetensors.h"
+#include "umf/motion/error.h"
+#include "umf/motion/io.h"
+
+namespace umf::vae {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+constexpr int F = kFeatureDim;
+
+// Independent, reproducible streams: one per (seed, purpose, index).
+nn::Rng stream(uint64_t seed, uint64_t purpose, uint64_t index) {
+  return nn::Rng(seed ^ (purpose * 0x9E3779B97F4A7C15ull) ^ (index * 0xD1B54A32D192ED03ull));
+}
+constexpr uint64_t kEpochStream = 1, kStepStream = 2;
+
+std::vector<FeatureMatrix> person_features(Scene scene, double fps) {
+  for (Motion& m : scene.people)
+    if (std::abs(m.fps - fps) > 1e-9) m = motion_resample(m, fps);
+  return scene_features(scene);
+}
+
+void append_log(const fs::path& path, const json& line) {
+  std::ofstream out(path, std::ios::app);
+  out << line.dump() << "\n";
+  if (!out) fail(path.string(), "cannot write the training log");
+}
+
+// Keeps the log lines of epochs <= `epochs` (a resumed run rewrites what came after).
+void trim_log(const fs::path& path, int epochs) {
+  if (!fs::exists(path)) return;
+  std::ifstream in(path);
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    const json j = json::parse(line, nullptr, false);
+    if (!j.is_discarded() && j.value("epoch", 0) <= epochs) kept += line + "\n";
+  }
+  write_file_atomic(path, kept);
+}
+
+json loss_json(const VaeLossTerms& l) {
+  return {{"total", l.total},       {"reconstruction", l.reconstruction},
+          {"kl", l.kl},             {"position", l.position},
+          {"velocity", l.velocity}, {"bone_length", l.bone_length},
+          {"foot_contact", l.foot_contact}};
+}
+
+void add_into(VaeLossTerms& sum, const VaeLossTerms& l) {
+  sum.total += l.total;
+  sum.reconstruction += l.reconstruction;
+  sum.kl += l.kl;
+  sum.position += l.position;
+  sum.velocity += l.velocity;
+  sum.bone_length += l.bone_length;
+  sum.foot_contact += l.foot_contact;
+}
+
+VaeLossTerms divided(VaeLossTerms l, double n) {
+  for (double* v : {&l.total, &l.reconstruction, &l.kl, &l.position, &l.velocity, &l.bone_length,
+                    &l.foot_contact})
+    *v /= std::max(n, 1.0);
+  return l;
+}
+
+}  // namespace
+
+SequenceSet load_sequences(const fs::path& root, const std::string& split, double fps,
+                           bool with_mirrored) {
+  const data::DatasetIndex index = data::dataset_open(root, split);
+  SequenceSet set;
+  for (size_t i = 0; i < index.ids.size(); ++i) {
+    const Scene clip = data::dataset_clip(index, i);
+    if (clip.num_frames() < 3) continue;
+    std::vector<FeatureMatrix> persons = person_features(clip, fps);
+    std::vector<FeatureMatrix> mirrored;
+    if (with_mirrored) mirrored = person_features(data::scene_mirror(clip), fps);
+    for (size_t n = 0; n < persons.size(); ++n) {
+      if (persons[n].rows() < 2) continue;
+      set.ids.push_back(index.ids[i] + ":" + std::to_string(n));
+      set.sequences.push_back(std::move(persons[n]));
+      if (with_mirrored) set.mirrored.push_back(std::move(mirrored[n]));
+    }
+  }
+  if (set.sequences.empty()) fail(root.string(), "split '" + split + "' has no usable clip");
+  return set;
+}
+
+VaeBatch make_batch(const std::vector<const FeatureMatrix*>& sequences,
+                    const std::vector<int64_t>& starts, const std::vector<int>& lengths,
+                    const FeatureStats& stats) {
+  VaeBatch batch;
+  batch.B = static_cast<int>(sequences.size());
+  batch.lengths = lengths;
+  batch.T = *std::max_element(lengths.begin(), lengths.end());
+  batch.x.assign(static_cast<size_t>(batch.B) * batch.T * F, 0.f);
+  for (int b = 0; b < batch.B; ++b) {
+    const FeatureMatrix& m = *sequences[b];
+    float* row = &batch.x[static_cast<size_t>(b) * batch.T * F];
+    std::copy(m.data() + starts[b] * F, m.data() + (starts[b] + lengths[b]) * F, row);
+    normalise_features(row, lengths[b], stats);
+  }
+  return batch;
+}
+
+VaeTrainer::VaeTrainer(VaeModel& model)
+    : model_(model),
+      adamw_(model.store, nn::AdamWConfig{model.config.train.lr, 0.9f, 0.999f, 1e-8f,
+                                          model.config.train.weight_decay}) {}
+
+VaeLossTerms VaeTrainer::step(const VaeBatch& batch, float lr, nn::Rng& rng) {
+  nn::ParamStore& store = model_.store;
+  const nn::RunMode mode{true, &rng};
+  store.zero_grad();
+  vae_encode(acts_, batch.x.data(), batch.lengths.data(), store, model_.vae, batch.B, batch.T,
+             /*sample=*/true, mode, &rng);
+  vae_decode(acts_, acts_.z.data(), batch.lengths.data(), store, model_.vae, batch.B, batch.T,
+             mode);
+  const VaeLossTerms loss =
+      vae_loss(acts_, batch.x.data(), model_.stats, model_.config, dout_, dmu_, dlogvar_);
+  vae_backward(store, scratch_, dout_.data(), dmu_.data(), dlogvar_.data(), acts_, batch.x.data(),
+               model_.vae);
+  grad_norm_ = nn::clip_grad_norm(store, model_.config.train.grad_clip);
+  if (!std::isfinite(grad_norm_) || !std::isfinite(loss.total))
+    fail("train vae", "the loss or its gradient is not finite at step " +
+                          std::to_string(adamw_.step_count() + 1) +
+                          " (lower the learning rate?)");
+  adamw_.step(store, lr);
+  return loss;
+}
+
+PositionError evaluate_vae(const VaeModel& model, const std::vector<FeatureMatrix>& sequences,
+                           int batch) {
+  PositionError total;
+  VaeActs acts;
+  const nn::RunMode infer{};
+  for (size_t first = 0; first < sequences.size(); first += batch) {
+    std::vector<const FeatureMatrix*> seqs;
+    std::vector<int64_t> starts;
+    std::vector<int> lengths;
+    for (size_t i = first; i < std::min(sequences.size(), first + batch); ++i) {
+      seqs.push_back(&sequences[i]);
+      starts.push_back(0);
+      lengths.push_back(static_cast<int>(
+          std::min<Eigen::Index>(sequences[i].rows(), model.config.max_frames)));
+    }
+    const VaeBatch b = make_batch(seqs, starts, lengths, model.stats);
+    vae_encode(acts, b.x.data(), b.lengths.data(), model.store, model.vae, b.B, b.T, false, infer,
+               nullptr);
+    vae_decode(acts, acts.z.data(), b.lengths.data(), model.store, model.vae, b.B, b.T, infer);
+    const PositionError e = vae_position_error(acts, b.x.data(), model.stats);
+    total.sum_m += e.sum_m;
+    total.rows += e.rows;
+  }
+  return total;
+}
+
+namespace {
+
+struct RunState {
+  int epoch = 0;  // finished epochs
+};
+
+// An epoch's batches: sequence index, mirrored, start, length.
+struct Item {
+  size_t sequence;
+  bool mirrored;
+  int64_t start;
+  int length;
+};
+
+std::vector<Item> epoch_items(const SequenceSet& data, const VaeConfig& c, int epoch) {
+  nn::Rng rng = stream(c.train.seed, kEpochStream, static_cast<uint64_t>(epoch));
+  std::vector<size_t> order(data.sequences.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+  std::vector<Item> items;
+  for (size_t s : order) {
+    Item it;
+    it.sequence = s;
+    it.mirrored = !data.mirrored.empty() && rng.uniform() < 0.5f;
+    const int64_t rows = data.sequences[s].rows();
+    it.length = static_cast<int>(std::min<int64_t>(rows, c.train.crop_frames));
+    it.start = static_cast<int64_t>(rng.below(static_cast<uint64_t>(rows - it.length + 1)));
+    items.push_back(it);
+  }
+  return items;
+}
+
+}  // namespace
+
+VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& callbacks) {
+  const auto started = std::chrono::steady_clock::now();
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) fail(o.out.string(), "cannot create the output folder: " + ec.message());
+  const fs::path checkpoint = o.out / "checkpoint.safetensors", log = o.out / "log.jsonl";
+
+  // the run's config and statistics: new, or the checkpoint's
+  VaeConfig config = o.config;
+  int first_epoch = 0;
+  std::optional<nn::SafetensorsFile> resumed;
+  if (o.resume) {
+    if (!fs::exists(checkpoint))
+      fail(checkpoint.string(), "no checkpoint to resume from (start without --resume)");
+    resumed = nn::safetensors_read(checkpoint);
+    const VaeConfig stored = vae_config_of(resumed->metadata, checkpoint.string());
+    if (!(stored == config))
+      fail(checkpoint.string(), "was trained with " + vae_config_summary(stored) +
+                                    " and other settings than the config given (" +
+                                    vae_config_summary(config) +
+                                    "); resume with the same config and --epochs");
+  } else if (fs::exists(checkpoint)) {
+    fail(checkpoint.string(), "exists already: use --resume to continue that run, or another --out");
+  }
+
+  const SequenceSet train = load_sequences(o.data, "train", config.fps, true);
+  std::vector<FeatureMatrix> val;
+  if (o.eval_sequences > 0) {
+    SequenceSet v = load_sequences(o.data, "val", config.fps, false);
+    for (size_t i = 0; i < v.sequences.size() && static_cast<int>(i) < o.eval_sequences; ++i)
+      val.push_back(std::move(v.sequences[i]));
+  }
+
+  VaeModel model = make_vae_model(config, feature_stats(train.sequences), true);
+  VaeTrainer trainer(model);
+  if (resumed) {
+    model.stats = vae_stats_of(resumed->metadata, checkpoint.string());
+    const auto metadata = nn::load_training_state(checkpoint, model.store, trainer.optimiser(),
+                                                  nullptr);
+    first_epoch = std::stoi(metadata.at("epoch"));
+    trim_log(log, first_epoch);
+  } else {
+    write_file_atomic(o.out / "config.json", vae_config_json(config).dump(2) + "\n");
+    write_file_atomic(log, "");
+  }
+
+  const int64_t batches_per_epoch =
+      (static_cast<int64_t>(train.sequences.size()) + config.train.batch - 1) / config.train.batch;
+  const nn::CosineSchedule schedule{config.train.lr, 0.f, config.train.warmup_steps,
+                                    batches_per_epoch * config.train.epochs};
+  VaeTrainResult result;
+  result.epochs_done = first_epoch;
+  for (int epoch = first_epoch; epoch < config.train.epochs; ++epoch) {
+    const auto epoch_start = std::chrono::steady_clock::now();
+    const std::vector<Item> items = epoch_items(train, config, epoch);
+    VaeLossTerms sum;
+    int64_t steps = 0;
+    for (size_t first = 0; first < items.size(); first += config.train.batch, ++steps) {
+      std::vector<const FeatureMatrix*> seqs;
+      std::vector<int64_t> starts;
+      std::vector<int> lengths;
+      for (size_t i = first; i < std::min(items.size(), first + config.train.batch); ++i) {
+        const Item& it = items[i];
+        seqs.push_back(it.mirrored ? &train.mirrored[it.sequence] : &train.sequences[it.sequence]);
+        starts.push_back(it.start);
+        lengths.push_back(it.length);
+      }
+      const VaeBatch batch = make_batch(seqs, starts, lengths, model.stats);
+      const int64_t step = trainer.optimiser().step_count();
+      nn::Rng rng = stream(config.train.seed, kStepStream, static_cast<uint64_t>(step));
+      const VaeLossTerms loss = trainer.step(batch, nn::cosine_lr(schedule, step), rng);
+      add_into(sum, loss);
+      if (callbacks.on_step) callbacks.on_step(epoch, steps + 1, batches_per_epoch, loss.total);
+    }
+    VaeEpochReport report;
+    report.epoch = epoch + 1;
+    report.epochs = config.train.epochs;
+    report.step = trainer.optimiser().step_count();
+    report.lr = nn::cosine_lr(schedule, report.step);
+    report.loss = divided(sum, static_cast<double>(steps));
+    if (!val.empty()) report.val_mpjpe_mm = evaluate_vae(model, val).mean_mm();
+    report.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+
+    // checkpoint first, then the log line and the model: a crash in between loses nothing the
+    // resumed run would not redo
+    std::map<std::string, std::string> metadata = vae_metadata(model);
+    metadata["epoch"] = std::to_string(report.epoch);
+    nn::save_training_state(checkpoint, model.store, trainer.optimiser(), nullptr, metadata);
+    append_log(log, {{"epoch", report.epoch},
+                     {"step", report.step},
+                     {"lr", report.lr},
+                     {"loss", loss_json(report.loss)},
+                     {"val_mpjpe_mm", report.val_mpjpe_mm},
+                     {"seconds", report.seconds}});
+    save_vae_model(o.out / "vae.safetensors", model,
+                   {{"epoch", std::to_string(report.epoch)},
+                    {"val_mpjpe_mm", std::to_string(report.val_mpjpe_mm)}});
+    result.epochs_done = report.epoch;
+    result.val_mpjpe_mm = report.val_mpjpe_mm;
+    if (callbacks.on_epoch) callbacks.on_epoch(report);
+    const double minutes =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() / 60;
+    if (o.max_minutes > 0 && minutes >= o.max_minutes) break;
+  }
+  result.complete = result.epochs_done >= config.train.epochs;
+  return result;
+}
+
+}  // namespace umf::vae

@@ -1,0 +1,326 @@
+// The UMF motion VAE: shapes, masks, the KL term, sampling, gradients, overfitting real motion,
+// model files, configs and resumable training.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "cli_run.h"
+#include "errors.h"
+#include "fixtures.h"
+#include "test_paths.h"
+#include "umf/generator/corpus/build.h"
+#include "umf/generator/vae/vae_train.h"
+#include "umf/motion/io.h"
+
+namespace umf::vae {
+namespace {
+
+using nlohmann::json;
+using test::error_of;
+
+VaeConfig tiny_config() {
+  VaeConfig c;
+  c.name = "tiny";
+  c.max_frames = 48;
+  c.width = 32;
+  c.layers = 3;
+  c.heads = 2;
+  c.ff = 64;
+  c.latent_tokens = 4;
+  c.latent_dim = 8;
+  c.train.batch = 4;
+  c.train.crop_frames = 40;
+  c.train.warmup_steps = 0;
+  return c;
+}
+
+// Standard-normal-ish features (already "normalised"), zero beyond each length.
+std::vector<float> random_batch(int B, int T, const std::vector<int>& lengths, uint64_t seed) {
+  nn::Rng rng(seed);
+  std::vector<float> x(static_cast<size_t>(B) * T * kFeatureDim, 0.f);
+  for (int b = 0; b < B; ++b)
+    for (int i = 0; i < lengths[b] * kFeatureDim; ++i)
+      x[static_cast<size_t>(b) * T * kFeatureDim + i] = rng.normal();
+  return x;
+}
+
+FeatureStats unit_stats() {
+  return {std::vector<float>(kFeatureDim, 0.f), std::vector<float>(kFeatureDim, 1.f)};
+}
+
+TEST(VaeTest, ShapesAndPaddingDoesNotChangeRealFrames) {
+  VaeModel m = make_vae_model(tiny_config(), unit_stats(), false);
+  const int B = 2, T = 20, P = 4, R = 8;
+  const std::vector<int> lengths = {20, 12};
+  std::vector<float> x = random_batch(B, T, lengths, 1);
+  VaeActs a;
+  vae_encode(a, x.data(), lengths.data(), m.store, m.vae, B, T, false, {}, nullptr);
+  vae_decode(a, a.z.data(), lengths.data(), m.store, m.vae, B, T, {});
+  ASSERT_EQ(a.mu.size(), size_t(B) * P * R);
+  ASSERT_EQ(a.out.size(), size_t(B) * T * kFeatureDim);
+  EXPECT_EQ(a.z, a.mu);  // deterministic encoding
+  for (int t = 12; t < T; ++t)  // padded rows are zero
+    for (int d = 0; d < kFeatureDim; ++d) EXPECT_EQ(a.out[(T + t) * kFeatureDim + d], 0.f);
+  const std::vector<float> mu = a.mu, out = a.out;
+
+  // garbage in the padded rows changes nothing
+  nn::Rng rng(9);
+  for (int i = 12 * kFeatureDim; i < T * kFeatureDim; ++i) x[T * kFeatureDim + i] = 100 * rng.normal();
+  vae_encode(a, x.data(), lengths.data(), m.store, m.vae, B, T, false, {}, nullptr);
+  vae_decode(a, a.z.data(), lengths.data(), m.store, m.vae, B, T, {});
+  EXPECT_EQ(a.mu, mu);
+  EXPECT_EQ(a.out, out);
+
+  // and sample 1 alone, unpadded, gives the same (to rounding: other matrix shapes)
+  VaeActs alone;
+  const int len1 = 12;
+  vae_encode(alone, &x[T * kFeatureDim], &len1, m.store, m.vae, 1, 12, false, {}, nullptr);
+  vae_decode(alone, alone.z.data(), &len1, m.store, m.vae, 1, 12, {});
+  for (int i = 0; i < P * R; ++i) EXPECT_NEAR(alone.mu[i], mu[P * R + i], 1e-5);
+  for (int i = 0; i < 12 * kFeatureDim; ++i)
+    EXPECT_NEAR(alone.out[i], out[T * kFeatureDim + i], 1e-5);
+}
+
+TEST(VaeTest, KlTermMatchesItsClosedForm) {
+  VaeConfig c = tiny_config();
+  c.loss.kl = 0.5f;
+  VaeModel m = make_vae_model(c, unit_stats(), false);
+  const std::vector<int> lengths = {10, 7, 3};
+  const std::vector<float> x = random_batch(3, 10, lengths, 2);
+  VaeActs a;
+  nn::Rng rng(3);
+  vae_encode(a, x.data(), lengths.data(), m.store, m.vae, 3, 10, true, {}, &rng);
+  vae_decode(a, a.z.data(), lengths.data(), m.store, m.vae, 3, 10, {});
+  std::vector<float> dout, dmu, dlogvar;
+  const VaeLossTerms terms = vae_loss(a, x.data(), m.stats, c, dout, dmu, dlogvar);
+  double kl = 0;  // sum over elements of KL(N(mu, s^2) || N(0, 1)), then the mean over elements
+  for (size_t i = 0; i < a.mu.size(); ++i)
+    kl += 0.5 * (std::exp(a.logvar[i]) + a.mu[i] * a.mu[i] - 1.0 - a.logvar[i]);
+  EXPECT_NEAR(terms.kl, 0.5 * kl / a.mu.size(), 1e-6);
+  EXPECT_GT(terms.kl, 0.0);
+  for (size_t i = 0; i < a.mu.size(); ++i)
+    EXPECT_NEAR(dmu[i], 0.5 * a.mu[i] / (4 * 8) / 3.0, 1e-7);  // w / (P R) / B * mu
+}
+
+TEST(VaeTest, SamplingIsDeterministicForASeed) {
+  VaeModel m = make_vae_model(tiny_config(), unit_stats(), false);
+  const std::vector<int> lengths = {16, 9};
+  const std::vector<float> x = random_batch(2, 16, lengths, 4);
+  auto sample = [&](uint64_t seed) {
+    VaeActs a;
+    nn::Rng rng(seed);
+    vae_encode(a, x.data(), lengths.data(), m.store, m.vae, 2, 16, true, {}, &rng);
+    return a;
+  };
+  const VaeActs a = sample(5), b = sample(5), c = sample(6);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_NE(a.z, c.z);
+  for (size_t i = 0; i < a.z.size(); ++i)
+    EXPECT_FLOAT_EQ(a.z[i], a.mu[i] + std::exp(0.5f * a.logvar[i]) * a.eps[i]);
+}
+
+// The loss of a fixed batch with fixed noise, as a function of the weights.
+double loss_of(VaeModel& m, const std::vector<float>& x, const std::vector<int>& lengths, int T) {
+  VaeActs a;
+  nn::Rng rng(11);
+  vae_encode(a, x.data(), lengths.data(), m.store, m.vae, static_cast<int>(lengths.size()), T,
+             true, {}, &rng);
+  vae_decode(a, a.z.data(), lengths.data(), m.store, m.vae, static_cast<int>(lengths.size()), T,
+             {});
+  std::vector<float> dout, dmu, dlogvar;
+  return vae_loss(a, x.data(), m.stats, m.config, dout, dmu, dlogvar).total;
+}
+
+TEST(VaeTest, GradientsMatchFiniteDifferences) {
+  for (const bool adapter : {true, false}) {
+    VaeConfig c = tiny_config();
+    c.dropout = 0.f;
+    c.latent_adapter = adapter;
+    if (!adapter) c.latent_dim = c.width;
+    c.loss.kl = 0.1f;  // make every term count
+    // real-looking statistics so that the geometric terms see metres
+    FeatureStats stats = unit_stats();
+    for (float& s : stats.std) s = 0.2f;
+    VaeModel m = make_vae_model(c, stats, true);
+    const std::vector<int> lengths = {9, 6};
+    const int T = 9;
+    std::vector<float> x = random_batch(2, T, lengths, 7);
+    for (int b = 0; b < 2; ++b)  // contact flags of 0 / 1 in data units
+      for (int t = 0; t < lengths[b]; ++t)
+        for (int k = 0; k < 4; ++k)
+          x[(b * T + t) * kFeatureDim + kFeatureContactOffset + k] = ((t + k) % 2) * 5.f;
+
+    VaeActs a;
+    VaeScratch s;
+    nn::Rng rng(11);
+    m.store.zero_grad();
+    vae_encode(a, x.data(), lengths.data(), m.store, m.vae, 2, T, true, {}, &rng);
+    vae_decode(a, a.z.data(), lengths.data(), m.store, m.vae, 2, T, {});
+    std::vector<float> dout, dmu, dlogvar;
+    vae_loss(a, x.data(), m.stats, c, dout, dmu, dlogvar);
+    vae_backward(m.store, s, dout.data(), dmu.data(), dlogvar.data(), a, x.data(), m.vae);
+
+    nn::Rng pick(13);
+    int checked = 0;
+    for (int i = 0; i < m.store.size(); ++i) {
+      const std::string& name = m.store.name(i);
+      for (int k = 0; k < 2; ++k) {
+        const int64_t j = static_cast<int64_t>(pick.below(static_cast<uint64_t>(m.store.numel(i))));
+        float& w = m.store.value(i)[j];
+        const float saved = w, h = 1e-2f;
+        w = saved + h;
+        const double up = loss_of(m, x, lengths, T);
+        w = saved - h;
+        const double down = loss_of(m, x, lengths, T);
+        w = saved;
+        const double numeric = (up - down) / (2 * h), analytic = m.store.grad(i)[j];
+        EXPECT_NEAR(analytic, numeric, 2e-3 + 0.05 * std::abs(numeric))
+            << name << "[" << j << "] adapter " << adapter;
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 40);
+  }
+}
+
+// Four windows of the real HumanML3D clip (at 30 fps), as feature sequences.
+std::vector<FeatureMatrix> four_real_clips() {
+  Motion m = motion_resample(test::humanml3d_fixture_W(), 30.0);
+  std::vector<FeatureMatrix> out;
+  for (int k = 0; k < 4; ++k) {
+    Scene s;
+    s.people.push_back(motion_crop(m, 30 * k, 41));
+    out.push_back(scene_features(s)[0]);
+  }
+  return out;
+}
+
+TEST(VaeTest, TinyVaeOverfitsFourRealClips) {
+  UMF_REQUIRE_SHARED_DATA();
+  const std::vector<FeatureMatrix> clips = four_real_clips();
+  VaeConfig c = tiny_config();
+  c.width = 64;
+  c.ff = 128;
+  c.dropout = 0.f;
+  c.latent_dim = 16;
+  c.train.lr = 2e-3f;
+  VaeModel m = make_vae_model(c, feature_stats(clips), true);
+  VaeTrainer trainer(m);
+  std::vector<const FeatureMatrix*> seqs;
+  for (const FeatureMatrix& f : clips) seqs.push_back(&f);
+  const VaeBatch batch = make_batch(seqs, {0, 0, 0, 0}, {40, 40, 40, 40}, m.stats);
+  const double before = evaluate_vae(m, clips).mean_mm();
+  double after = before;
+  for (int step = 0; step < 1500 && after >= 10.0; ++step) {
+    nn::Rng rng(static_cast<uint64_t>(step));
+    trainer.step(batch, c.train.lr, rng);
+    if (step % 100 == 99) after = evaluate_vae(m, clips).mean_mm();
+  }
+  EXPECT_GT(before, 100.0);
+  EXPECT_LT(after, 10.0) << "from " << before << " mm";
+}
+
+TEST(VaeTest, ModelFileRoundTripsBitForBitAndRefusesAnotherConfig) {
+  const auto dir = test::scratch_dir();
+  FeatureStats stats = unit_stats();
+  stats.mean[3] = 0.25f;
+  stats.std[7] = 3.5f;
+  const VaeModel m = make_vae_model(tiny_config(), stats, false);
+  save_vae_model(dir / "vae.safetensors", m, {{"epoch", "3"}});
+  const VaeModel back = load_vae_model(dir / "vae.safetensors");
+  EXPECT_EQ(back.config, m.config);
+  EXPECT_EQ(back.stats, m.stats);
+  const std::vector<int> lengths = {14};
+  const std::vector<float> x = random_batch(1, 14, lengths, 8);
+  VaeActs a, b;
+  vae_encode(a, x.data(), lengths.data(), m.store, m.vae, 1, 14, false, {}, nullptr);
+  vae_decode(a, a.z.data(), lengths.data(), m.store, m.vae, 1, 14, {});
+  vae_encode(b, x.data(), lengths.data(), back.store, back.vae, 1, 14, false, {}, nullptr);
+  vae_decode(b, b.z.data(), lengths.data(), back.store, back.vae, 1, 14, {});
+  EXPECT_EQ(a.out, b.out);
+
+  VaeConfig other = tiny_config();
+  other.width = 64;
+  EXPECT_NE(error_of([&] { load_vae_model(dir / "vae.safetensors", &other); })
+                .find("holds the VAE tiny (width 32, 3 layers, 2 heads, ff 64, 4 x 8 latent, "
+                      "adapter), expected tiny (width 64"),
+            std::string::npos);
+  write_file_atomic(dir / "other.safetensors", "garbage");
+  EXPECT_NE(error_of([&] { load_vae_model(dir / "other.safetensors"); }).find("other.safetensors"),
+            std::string::npos);
+}
+
+TEST(VaeTest, ConfigJsonIsStrict) {
+  const VaeConfig c = tiny_config();
+  EXPECT_EQ(vae_config_from_json(vae_config_json(c), "c.json"), c);
+  json j = vae_config_json(c);
+  j["widht"] = 3;
+  EXPECT_EQ(error_of([&] { vae_config_from_json(j, "c.json"); }), "c.json: unknown key 'widht'");
+  j = vae_config_json(c);
+  j["layers"] = 4;
+  EXPECT_NE(error_of([&] { vae_config_from_json(j, "c.json"); }).find("layers must be odd"),
+            std::string::npos);
+  j = vae_config_json(c);
+  j["latent_adapter"] = false;
+  EXPECT_NE(error_of([&] { vae_config_from_json(j, "c.json"); }).find("latent_dim must equal width"),
+            std::string::npos);
+  j = vae_config_json(c);
+  j["train"].erase("seed");
+  EXPECT_EQ(error_of([&] { vae_config_from_json(j, "c.json"); }),
+            "c.json: train: missing key 'seed'");
+}
+
+TEST(VaeTest, BundledConfigsLoad) {
+  for (const char* name : {"umf-small", "umf-paper", "umf-release", "ablation-single-token",
+                           "ablation-no-adapter"}) {
+    const VaeConfig c =
+        read_vae_config(test::source_dir() / "models" / "configs" / (std::string(name) + ".json"));
+    EXPECT_EQ(c.name, name);
+    EXPECT_EQ(c.fps, 30.0);
+  }
+}
+
+TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
+  const auto dir = test::scratch_dir();
+  corpus::CorpusBuildOptions corpus;
+  corpus.out = dir / "corpus";
+  corpus.clips = 10;
+  corpus.seed = 3;
+  corpus.max_people = 2;
+  corpus.threads = 1;
+  corpus::corpus_build(corpus);
+
+  VaeTrainOptions o;
+  o.data = dir / "corpus";
+  o.config = tiny_config();
+  o.config.train.epochs = 2;
+  o.eval_sequences = 0;
+  o.out = dir / "straight";
+  const VaeTrainResult straight = train_vae(o);
+  EXPECT_TRUE(straight.complete);
+
+  o.out = dir / "chunked";
+  o.max_minutes = 1e-9;  // stop after the first epoch
+  const VaeTrainResult first = train_vae(o);
+  EXPECT_EQ(first.epochs_done, 1);
+  EXPECT_FALSE(first.complete);
+  EXPECT_NE(error_of([&] { train_vae(o); }).find("use --resume"), std::string::npos);
+  o.resume = true;
+  o.max_minutes = 0;
+  const VaeTrainResult second = train_vae(o);
+  EXPECT_TRUE(second.complete);
+  EXPECT_EQ(test::slurp(dir / "chunked" / "vae.safetensors"),
+            test::slurp(dir / "straight" / "vae.safetensors"));
+  const auto lines = [](const std::string& text) { return std::count(text.begin(), text.end(), '\n'); };
+  EXPECT_EQ(lines(test::slurp(dir / "chunked" / "log.jsonl")), 2);
+  EXPECT_EQ(lines(test::slurp(dir / "straight" / "log.jsonl")), 2);
+
+  // resuming with other settings is refused
+  o.config.width = 64;
+  EXPECT_NE(error_of([&] { train_vae(o); }).find("resume with the same config"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace umf::vae
