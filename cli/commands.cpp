@@ -39,6 +39,7 @@ void register_all(Registry& registry) {
   register_score(registry);
   register_serve(registry);
   register_subscribe(registry);
+  register_vae(registry);
 }
 
 void register_help(Registry& registry) {

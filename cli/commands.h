@@ -51,5 +51,6 @@ void register_render(Registry& registry);
 void register_score(Registry& registry);
 void register_serve(Registry& registry);
 void register_subscribe(Registry& registry);
+void register_vae(Registry& registry);
 
 }  // namespace umf::cli

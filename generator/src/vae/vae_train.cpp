@@ -12,6 +12,7 @@
 #include "umf/generator/data/dataset.h"
 #include "umf/generator/nn/optim.h"
 #include "umf/generator/nn/safetensors.h"
+#include "umf/generator/vae/vae_roundtrip.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
 
@@ -144,20 +145,24 @@ VaeLossTerms VaeTrainer::step(const VaeBatch& batch, float lr, nn::Rng& rng) {
 
 PositionError evaluate_vae(const VaeModel& model, const std::vector<FeatureMatrix>& sequences,
                            int batch) {
+  // every window of every sequence, as the model will be used (vae_roundtrip.h)
+  std::vector<const FeatureMatrix*> seqs;
+  std::vector<int64_t> starts;
+  std::vector<int> lengths;
+  for (const FeatureMatrix& m : sequences)
+    for (const auto& [start, rows] : vae_windows(model.config, m.rows())) {
+      seqs.push_back(&m);
+      starts.push_back(start);
+      lengths.push_back(rows);
+    }
   PositionError total;
   VaeActs acts;
   const nn::RunMode infer{};
-  for (size_t first = 0; first < sequences.size(); first += batch) {
-    std::vector<const FeatureMatrix*> seqs;
-    std::vector<int64_t> starts;
-    std::vector<int> lengths;
-    for (size_t i = first; i < std::min(sequences.size(), first + batch); ++i) {
-      seqs.push_back(&sequences[i]);
-      starts.push_back(0);
-      lengths.push_back(static_cast<int>(
-          std::min<Eigen::Index>(sequences[i].rows(), model.config.max_frames)));
-    }
-    const VaeBatch b = make_batch(seqs, starts, lengths, model.stats);
+  for (size_t first = 0; first < seqs.size(); first += batch) {
+    const size_t last = std::min(seqs.size(), first + batch);
+    const VaeBatch b = make_batch({seqs.begin() + first, seqs.begin() + last},
+                                  {starts.begin() + first, starts.begin() + last},
+                                  {lengths.begin() + first, lengths.begin() + last}, model.stats);
     vae_encode(acts, b.x.data(), b.lengths.data(), model.store, model.vae, b.B, b.T, false, infer,
                nullptr);
     vae_decode(acts, acts.z.data(), b.lengths.data(), model.store, model.vae, b.B, b.T, infer);

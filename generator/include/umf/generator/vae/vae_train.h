@@ -71,8 +71,8 @@ class VaeTrainer {
   double grad_norm_ = 0;
 };
 
-// Reconstruction error (deterministic encoding z = mu, no dropout) over whole sequences, each
-// cut to its first max_frames rows, in batches.
+// Reconstruction error (deterministic encoding z = mu, no dropout) over whole sequences, cut
+// into the windows the model is used on (vae_windows), in batches.
 PositionError evaluate_vae(const VaeModel& model, const std::vector<FeatureMatrix>& sequences,
                            int batch = 16);
 

@@ -1,0 +1,30 @@
+// Encoding and decoding whole scenes with a trained VAE (`umf vae roundtrip`).
+//
+// Every person is resampled to the model's fps, turned into features in person 0's canonical
+// frame (features.h), cut into consecutive windows of the length the model was trained on
+// (config.train.crop_frames rows: its positional embeddings beyond that never saw data), each
+// window encoded deterministically (z = mu) and decoded; the decoded positions are turned back
+// into the world frame and resampled to the input's fps and length. The error is the mean joint
+// position error against the input, per person and over the scene, in millimetres.
+#pragma once
+
+#include <vector>
+
+#include "umf/generator/vae/vae_model.h"
+#include "umf/motion/motion.h"
+
+namespace umf::vae {
+
+struct RoundtripResult {
+  Scene scene;                         // the input's texts and source, joints reconstructed
+  std::vector<double> person_error_mm; // per person
+  double error_mm = 0;                 // over all persons and frames
+};
+
+// Throws Error for a scene whose persons have fewer than 3 frames at the model's fps.
+RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene);
+
+// The windows (first row, rows) a sequence of `rows` feature rows is cut into.
+std::vector<std::pair<int64_t, int>> vae_windows(const VaeConfig& config, int64_t rows);
+
+}  // namespace umf::vae

@@ -1,0 +1,88 @@
+// Whole scenes through the VAE (vae_roundtrip.h).
+#include "umf/generator/vae/vae_roundtrip.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "umf/generator/vae/vae_train.h"
+#include "umf/motion/error.h"
+#include "umf/motion/features.h"
+
+namespace umf::vae {
+namespace {
+
+constexpr int F = kFeatureDim;
+
+// The decoded features of one sequence, window by window.
+FeatureMatrix reconstruct(const VaeModel& model, const FeatureMatrix& features) {
+  FeatureMatrix out(features.rows(), F);
+  VaeActs acts;
+  for (const auto& [start, rows] : vae_windows(model.config, features.rows())) {
+    const VaeBatch batch = make_batch({&features}, {start}, {rows}, model.stats);
+    vae_encode(acts, batch.x.data(), batch.lengths.data(), model.store, model.vae, 1, rows, false,
+               {}, nullptr);
+    vae_decode(acts, acts.z.data(), batch.lengths.data(), model.store, model.vae, 1, rows, {});
+    denormalise_features(acts.out.data(), rows, model.stats);
+    std::copy(acts.out.begin(), acts.out.begin() + static_cast<size_t>(rows) * F,
+              out.data() + start * F);
+  }
+  return out;
+}
+
+// The motion at `fps` with exactly `frames` frames (the last one repeated or dropped: resampling
+// rounds the duration).
+Motion at_rate(const Motion& m, double fps, int64_t frames) {
+  Motion r = std::abs(m.fps - fps) > 1e-9 ? motion_resample(m, fps) : m;
+  Motion out(frames, fps);
+  for (int64_t t = 0; t < frames; ++t) {
+    const int64_t s = std::min(t, r.num_frames() - 1);
+    std::copy_n(&r.p_W[s * kNumJoints * 3], kNumJoints * 3, &out.p_W[t * kNumJoints * 3]);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::pair<int64_t, int>> vae_windows(const VaeConfig& config, int64_t rows) {
+  const int window = config.train.crop_frames;
+  std::vector<std::pair<int64_t, int>> out;
+  for (int64_t start = 0; start < rows; start += window)
+    out.push_back({start, static_cast<int>(std::min<int64_t>(window, rows - start))});
+  return out;
+}
+
+RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene) {
+  Scene resampled = scene;
+  for (Motion& m : resampled.people)
+    if (std::abs(m.fps - model.config.fps) > 1e-9) m = motion_resample(m, model.config.fps);
+  if (resampled.num_frames() < 3)
+    fail("vae roundtrip", "the scene has " + std::to_string(resampled.num_frames()) +
+                              " frames at " + std::to_string(model.config.fps) +
+                              " fps; at least 3 are needed");
+  CanonicalFrame frame;
+  const std::vector<FeatureMatrix> features = scene_features(resampled, &frame);
+
+  RoundtripResult result;
+  result.scene = scene;
+  result.scene.extra_arrays.clear();  // qpos and the like describe the input's joints, not these
+  double sum = 0;
+  int64_t count = 0;
+  for (int n = 0; n < scene.num_people(); ++n) {
+    const Motion decoded =
+        motion_from_features(reconstruct(model, features[n]), frame, model.config.fps);
+    Motion back = at_rate(decoded, scene.fps(), scene.num_frames());
+    const Motion& in = scene.people[n];
+    double person = 0;
+    for (int64_t t = 0; t < in.num_frames(); ++t)
+      for (int j = 0; j < kNumJoints; ++j) person += (back.joint_d(t, j) - in.joint_d(t, j)).norm();
+    const int64_t samples = in.num_frames() * kNumJoints;
+    result.person_error_mm.push_back(1e3 * person / samples);
+    sum += person;
+    count += samples;
+    result.scene.people[n] = std::move(back);
+  }
+  result.error_mm = 1e3 * sum / count;
+  return result;
+}
+
+}  // namespace umf::vae
