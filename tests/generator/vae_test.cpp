@@ -184,32 +184,37 @@ TEST(VaeTest, GradientsMatchFiniteDifferences) {
   }
 }
 
-// Four windows of the real HumanML3D clip (at 30 fps), as feature sequences.
-std::vector<FeatureMatrix> four_real_clips() {
+// Four windows of the real HumanML3D clip (at 30 fps), as one-person clips.
+SequenceSet four_real_clips() {
   Motion m = motion_resample(test::humanml3d_fixture_W(), 30.0);
-  std::vector<FeatureMatrix> out;
+  SequenceSet set;
   for (int k = 0; k < 4; ++k) {
     Scene s;
     s.people.push_back(motion_crop(m, 30 * k, 41));
-    out.push_back(scene_features(s)[0]);
+    set.sequences.push_back(scene_features(s)[0]);
+    set.leader.push_back(static_cast<size_t>(k));
   }
-  return out;
+  return set;
 }
 
 TEST(VaeTest, TinyVaeOverfitsFourRealClips) {
   UMF_REQUIRE_SHARED_DATA();
-  const std::vector<FeatureMatrix> clips = four_real_clips();
+  const SequenceSet clips = four_real_clips();
   VaeConfig c = tiny_config();
   c.width = 64;
   c.ff = 128;
   c.dropout = 0.f;
   c.latent_dim = 16;
   c.train.lr = 2e-3f;
-  VaeModel m = make_vae_model(c, feature_stats(clips), true);
+  VaeModel m = make_vae_model(c, window_feature_stats(clips, c), true);
   VaeTrainer trainer(m);
   std::vector<const FeatureMatrix*> seqs;
-  for (const FeatureMatrix& f : clips) seqs.push_back(&f);
-  const VaeBatch batch = make_batch(seqs, {0, 0, 0, 0}, {40, 40, 40, 40}, m.stats);
+  std::vector<WindowFrame> frames;
+  for (const FeatureMatrix& f : clips.sequences) {
+    seqs.push_back(&f);
+    frames.push_back(window_frame(f, 0));
+  }
+  const VaeBatch batch = make_batch(seqs, {0, 0, 0, 0}, {40, 40, 40, 40}, m.stats, &frames);
   const double before = evaluate_vae(m, clips).mean_mm();
   double after = before;
   for (int step = 0; step < 1500 && after >= 10.0; ++step) {
@@ -219,6 +224,31 @@ TEST(VaeTest, TinyVaeOverfitsFourRealClips) {
   }
   EXPECT_GT(before, 100.0);
   EXPECT_LT(after, 10.0) << "from " << before << " mm";
+}
+
+TEST(VaeTest, WindowFramesPutTheLeaderAtTheOriginFacingForward) {
+  UMF_REQUIRE_SHARED_DATA();
+  Scene s;
+  s.people.push_back(motion_resample(test::humanml3d_fixture_W(), 30.0));
+  const FeatureMatrix f = scene_features(s)[0];
+  const int64_t row = 100;  // the fixture walks: well away from where it started
+  const WindowFrame frame = window_frame(f, row);
+  FeatureMatrix w = f.middleRows(row, 20);
+  to_window_frame(w.data(), w.rows(), frame);
+  const auto p = [&](int j, int k) { return w(0, 3 * j + k); };
+  EXPECT_NEAR(p(kPelvis, 0), 0.f, 1e-5);
+  EXPECT_NEAR(p(kPelvis, 2), 0.f, 1e-5);
+  EXPECT_FLOAT_EQ(p(kPelvis, 1), f(row, 1));  // heights stay
+  const float across_x = p(kRightHip, 0) - p(kLeftHip, 0) + p(kRightShoulder, 0) - p(kLeftShoulder, 0);
+  const float across_z = p(kRightHip, 2) - p(kLeftHip, 2) + p(kRightShoulder, 2) - p(kLeftShoulder, 2);
+  EXPECT_LT(across_x, 0.f);  // forward = (across_z, -across_x) = +Z
+  EXPECT_NEAR(across_z, 0.f, 1e-5);
+  // velocities turn with the positions, rotations and contacts stay, and the way back is exact
+  EXPECT_NEAR(w(0, kFeatureVelOffset) , w(1, 0) - w(0, 0), 1e-5);
+  EXPECT_EQ(w.block(0, kFeatureRotOffset, 20, kFeatureRotDim + kFeatureContactDim),
+            f.block(row, kFeatureRotOffset, 20, kFeatureRotDim + kFeatureContactDim));
+  from_window_frame(w.data(), w.rows(), frame);
+  EXPECT_TRUE(w.isApprox(f.middleRows(row, 20), 1e-5f));
 }
 
 TEST(VaeTest, ModelFileRoundTripsBitForBitAndRefusesAnotherConfig) {

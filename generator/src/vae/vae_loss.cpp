@@ -123,26 +123,33 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
 
 }  // namespace
 
-FeatureStats feature_stats(const std::vector<FeatureMatrix>& sequences) {
-  std::vector<double> sum(F, 0.0), sum_sq(F, 0.0);
-  int64_t n = 0;
-  for (const FeatureMatrix& m : sequences)
-    for (Eigen::Index r = 0; r < m.rows(); ++r, ++n)
-      for (int d = 0; d < F; ++d) {
-        sum[d] += m(r, d);
-        sum_sq[d] += static_cast<double>(m(r, d)) * m(r, d);
-      }
-  if (n == 0) fail("feature statistics", "no feature rows");
+void FeatureStatsAccumulator::add(const float* rows, int64_t n) {
+  for (int64_t r = 0; r < n; ++r, ++rows_)
+    for (int d = 0; d < F; ++d) {
+      const double v = rows[r * F + d];
+      sum_[d] += v;
+      sum_sq_[d] += v * v;
+    }
+}
+
+FeatureStats FeatureStatsAccumulator::stats() const {
+  if (rows_ == 0) fail("feature statistics", "no feature rows");
   FeatureStats s;
   s.mean.resize(F);
   s.std.resize(F);
   for (int d = 0; d < F; ++d) {
-    const double mean = sum[d] / n;
-    const double var = std::max(0.0, sum_sq[d] / n - mean * mean);
+    const double mean = sum_[d] / rows_;
+    const double var = std::max(0.0, sum_sq_[d] / rows_ - mean * mean);
     s.mean[d] = static_cast<float>(mean);
     s.std[d] = std::max(kMinFeatureStd, static_cast<float>(std::sqrt(var)));
   }
   return s;
+}
+
+FeatureStats feature_stats(const std::vector<FeatureMatrix>& sequences) {
+  FeatureStatsAccumulator acc;
+  for (const FeatureMatrix& m : sequences) acc.add(m.data(), m.rows());
+  return acc.stats();
 }
 
 json feature_stats_json(const FeatureStats& s) { return {{"mean", s.mean}, {"std", s.std}}; }

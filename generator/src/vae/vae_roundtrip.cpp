@@ -13,16 +13,20 @@ namespace {
 
 constexpr int F = kFeatureDim;
 
-// The decoded features of one sequence, window by window.
-FeatureMatrix reconstruct(const VaeModel& model, const FeatureMatrix& features) {
+// The decoded features of one sequence, window by window, each in the frame of the leader
+// (person 0) at its first row (vae_train.h).
+FeatureMatrix reconstruct(const VaeModel& model, const FeatureMatrix& features,
+                          const FeatureMatrix& leader) {
   FeatureMatrix out(features.rows(), F);
   VaeActs acts;
   for (const auto& [start, rows] : vae_windows(model.config, features.rows())) {
-    const VaeBatch batch = make_batch({&features}, {start}, {rows}, model.stats);
+    const std::vector<WindowFrame> frame = {window_frame(leader, start)};
+    const VaeBatch batch = make_batch({&features}, {start}, {rows}, model.stats, &frame);
     vae_encode(acts, batch.x.data(), batch.lengths.data(), model.store, model.vae, 1, rows, false,
                {}, nullptr);
     vae_decode(acts, acts.z.data(), batch.lengths.data(), model.store, model.vae, 1, rows, {});
     denormalise_features(acts.out.data(), rows, model.stats);
+    from_window_frame(acts.out.data(), rows, frame[0]);
     std::copy(acts.out.begin(), acts.out.begin() + static_cast<size_t>(rows) * F,
               out.data() + start * F);
   }
@@ -69,7 +73,7 @@ RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene) {
   int64_t count = 0;
   for (int n = 0; n < scene.num_people(); ++n) {
     const Motion decoded =
-        motion_from_features(reconstruct(model, features[n]), frame, model.config.fps);
+        motion_from_features(reconstruct(model, features[n], features[0]), frame, model.config.fps);
     Motion back = at_rate(decoded, scene.fps(), scene.num_frames());
     const Motion& in = scene.people[n];
     double person = 0;

@@ -89,8 +89,10 @@ SequenceSet load_sequences(const fs::path& root, const std::string& split, doubl
     std::vector<FeatureMatrix> persons = person_features(clip, fps);
     std::vector<FeatureMatrix> mirrored;
     if (with_mirrored) mirrored = person_features(data::scene_mirror(clip), fps);
+    const size_t leader = set.sequences.size();
     for (size_t n = 0; n < persons.size(); ++n) {
       if (persons[n].rows() < 2) continue;
+      set.leader.push_back(leader);
       set.ids.push_back(index.ids[i] + ":" + std::to_string(n));
       set.sequences.push_back(std::move(persons[n]));
       if (with_mirrored) set.mirrored.push_back(std::move(mirrored[n]));
@@ -100,9 +102,75 @@ SequenceSet load_sequences(const fs::path& root, const std::string& split, doubl
   return set;
 }
 
+WindowFrame window_frame(const FeatureMatrix& leader, int64_t row) {
+  const auto p = [&](int j, int k) { return leader(row, kFeaturePosOffset + 3 * j + k); };
+  // across = (right hip - left hip) + (right shoulder - left shoulder) on the floor plane (x, z);
+  // forward = cross(+Y, across) = (across_z, 0, -across_x); the yaw takes forward to +Z
+  const float ax = p(kRightHip, 0) - p(kLeftHip, 0) + p(kRightShoulder, 0) - p(kLeftShoulder, 0);
+  const float az = p(kRightHip, 2) - p(kLeftHip, 2) + p(kRightShoulder, 2) - p(kLeftShoulder, 2);
+  WindowFrame f;
+  const float norm = std::sqrt(ax * ax + az * az);
+  if (norm > 1e-6f) {
+    const float fx = az / norm, fz = -ax / norm;
+    f.cos_yaw = fz;
+    f.sin_yaw = -fx;
+  }
+  f.origin_x = p(kPelvis, 0);
+  f.origin_z = p(kPelvis, 2);
+  return f;
+}
+
+void to_window_frame(float* rows, int64_t n, const WindowFrame& f) {
+  const float c = f.cos_yaw, s = f.sin_yaw;
+  for (int64_t r = 0; r < n; ++r) {
+    float* row = rows + r * F;
+    for (int j = 0; j < kNumJoints; ++j) {
+      float* pos = row + kFeaturePosOffset + 3 * j;
+      const float x = pos[0] - f.origin_x, z = pos[2] - f.origin_z;
+      pos[0] = c * x + s * z;
+      pos[2] = -s * x + c * z;
+      float* vel = row + kFeatureVelOffset + 3 * j;
+      const float vx = vel[0], vz = vel[2];
+      vel[0] = c * vx + s * vz;
+      vel[2] = -s * vx + c * vz;
+    }
+  }
+}
+
+void from_window_frame(float* rows, int64_t n, const WindowFrame& f) {
+  const float c = f.cos_yaw, s = f.sin_yaw;
+  for (int64_t r = 0; r < n; ++r) {
+    float* row = rows + r * F;
+    for (int j = 0; j < kNumJoints; ++j) {
+      float* pos = row + kFeaturePosOffset + 3 * j;
+      const float x = pos[0], z = pos[2];
+      pos[0] = f.origin_x + c * x - s * z;
+      pos[2] = f.origin_z + s * x + c * z;
+      float* vel = row + kFeatureVelOffset + 3 * j;
+      const float vx = vel[0], vz = vel[2];
+      vel[0] = c * vx - s * vz;
+      vel[2] = s * vx + c * vz;
+    }
+  }
+}
+
+FeatureStats window_feature_stats(const SequenceSet& set, const VaeConfig& config) {
+  FeatureStatsAccumulator acc;
+  std::vector<float> window;
+  for (size_t i = 0; i < set.sequences.size(); ++i) {
+    const FeatureMatrix& m = set.sequences[i];
+    for (const auto& [start, rows] : vae_windows(config, m.rows())) {
+      window.assign(m.data() + start * F, m.data() + (start + rows) * F);
+      to_window_frame(window.data(), rows, window_frame(set.sequences[set.leader[i]], start));
+      acc.add(window.data(), rows);
+    }
+  }
+  return acc.stats();
+}
+
 VaeBatch make_batch(const std::vector<const FeatureMatrix*>& sequences,
                     const std::vector<int64_t>& starts, const std::vector<int>& lengths,
-                    const FeatureStats& stats) {
+                    const FeatureStats& stats, const std::vector<WindowFrame>* frames) {
   VaeBatch batch;
   batch.B = static_cast<int>(sequences.size());
   batch.lengths = lengths;
@@ -112,6 +180,7 @@ VaeBatch make_batch(const std::vector<const FeatureMatrix*>& sequences,
     const FeatureMatrix& m = *sequences[b];
     float* row = &batch.x[static_cast<size_t>(b) * batch.T * F];
     std::copy(m.data() + starts[b] * F, m.data() + (starts[b] + lengths[b]) * F, row);
+    if (frames) to_window_frame(row, lengths[b], (*frames)[b]);
     normalise_features(row, lengths[b], stats);
   }
   return batch;
@@ -143,26 +212,32 @@ VaeLossTerms VaeTrainer::step(const VaeBatch& batch, float lr, nn::Rng& rng) {
   return loss;
 }
 
-PositionError evaluate_vae(const VaeModel& model, const std::vector<FeatureMatrix>& sequences,
+PositionError evaluate_vae(const VaeModel& model, const SequenceSet& set, size_t max_sequences,
                            int batch) {
   // every window of every sequence, as the model will be used (vae_roundtrip.h)
+  const size_t n = max_sequences > 0 ? std::min(max_sequences, set.sequences.size())
+                                     : set.sequences.size();
   std::vector<const FeatureMatrix*> seqs;
   std::vector<int64_t> starts;
   std::vector<int> lengths;
-  for (const FeatureMatrix& m : sequences)
-    for (const auto& [start, rows] : vae_windows(model.config, m.rows())) {
-      seqs.push_back(&m);
+  std::vector<WindowFrame> frames;
+  for (size_t i = 0; i < n; ++i)
+    for (const auto& [start, rows] : vae_windows(model.config, set.sequences[i].rows())) {
+      seqs.push_back(&set.sequences[i]);
       starts.push_back(start);
       lengths.push_back(rows);
+      frames.push_back(window_frame(set.sequences[set.leader[i]], start));
     }
   PositionError total;
   VaeActs acts;
   const nn::RunMode infer{};
   for (size_t first = 0; first < seqs.size(); first += batch) {
     const size_t last = std::min(seqs.size(), first + batch);
+    const std::vector<WindowFrame> batch_frames(frames.begin() + first, frames.begin() + last);
     const VaeBatch b = make_batch({seqs.begin() + first, seqs.begin() + last},
                                   {starts.begin() + first, starts.begin() + last},
-                                  {lengths.begin() + first, lengths.begin() + last}, model.stats);
+                                  {lengths.begin() + first, lengths.begin() + last}, model.stats,
+                                  &batch_frames);
     vae_encode(acts, b.x.data(), b.lengths.data(), model.store, model.vae, b.B, b.T, false, infer,
                nullptr);
     vae_decode(acts, acts.z.data(), b.lengths.data(), model.store, model.vae, b.B, b.T, infer);
@@ -233,14 +308,10 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
   }
 
   const SequenceSet train = load_sequences(o.data, "train", config.fps, true);
-  std::vector<FeatureMatrix> val;
-  if (o.eval_sequences > 0) {
-    SequenceSet v = load_sequences(o.data, "val", config.fps, false);
-    for (size_t i = 0; i < v.sequences.size() && static_cast<int>(i) < o.eval_sequences; ++i)
-      val.push_back(std::move(v.sequences[i]));
-  }
+  std::optional<SequenceSet> val;
+  if (o.eval_sequences > 0) val = load_sequences(o.data, "val", config.fps, false);
 
-  VaeModel model = make_vae_model(config, feature_stats(train.sequences), true);
+  VaeModel model = make_vae_model(config, window_feature_stats(train, config), true);
   VaeTrainer trainer(model);
   if (resumed) {
     model.stats = vae_stats_of(resumed->metadata, checkpoint.string());
@@ -268,13 +339,16 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
       std::vector<const FeatureMatrix*> seqs;
       std::vector<int64_t> starts;
       std::vector<int> lengths;
+      std::vector<WindowFrame> frames;
       for (size_t i = first; i < std::min(items.size(), first + config.train.batch); ++i) {
         const Item& it = items[i];
-        seqs.push_back(it.mirrored ? &train.mirrored[it.sequence] : &train.sequences[it.sequence]);
+        const auto& set = it.mirrored ? train.mirrored : train.sequences;
+        seqs.push_back(&set[it.sequence]);
         starts.push_back(it.start);
         lengths.push_back(it.length);
+        frames.push_back(window_frame(set[train.leader[it.sequence]], it.start));
       }
-      const VaeBatch batch = make_batch(seqs, starts, lengths, model.stats);
+      const VaeBatch batch = make_batch(seqs, starts, lengths, model.stats, &frames);
       const int64_t step = trainer.optimiser().step_count();
       nn::Rng rng = stream(config.train.seed, kStepStream, static_cast<uint64_t>(step));
       const VaeLossTerms loss = trainer.step(batch, nn::cosine_lr(schedule, step), rng);
@@ -287,7 +361,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
     report.step = trainer.optimiser().step_count();
     report.lr = nn::cosine_lr(schedule, report.step);
     report.loss = divided(sum, static_cast<double>(steps));
-    if (!val.empty()) report.val_mpjpe_mm = evaluate_vae(model, val).mean_mm();
+    if (val) report.val_mpjpe_mm = evaluate_vae(model, *val, o.eval_sequences).mean_mm();
     report.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
 

@@ -33,6 +33,18 @@ struct FeatureStats {
 // Statistics over every row of every sequence (accumulated in double). Throws Error when there
 // are no rows.
 FeatureStats feature_stats(const std::vector<FeatureMatrix>& sequences);
+
+// The same, fed row blocks one at a time.
+class FeatureStatsAccumulator {
+ public:
+  void add(const float* rows, int64_t n);  // rows: (n, 262)
+  FeatureStats stats() const;
+
+ private:
+  std::vector<double> sum_ = std::vector<double>(kFeatureDim, 0.0);
+  std::vector<double> sum_sq_ = std::vector<double>(kFeatureDim, 0.0);
+  int64_t rows_ = 0;
+};
 nlohmann::json feature_stats_json(const FeatureStats& stats);
 FeatureStats feature_stats_from_json(const nlohmann::json& json, const std::string& where);
 

@@ -34,8 +34,30 @@ namespace umf::vae {
 struct SequenceSet {
   std::vector<FeatureMatrix> sequences;  // one per person of every clip
   std::vector<FeatureMatrix> mirrored;   // the same, mirrored (same order)
+  std::vector<size_t> leader;            // index of the same clip's person 0
   std::vector<std::string> ids;          // "<clip id>:<person>"
 };
+
+// Window frames. The features of a clip are in the canonical frame of its person 0 at frame 0;
+// a window that starts later would carry that person's whole path so far as an offset of
+// metres (the corpus spreads positions with a standard deviation of 2-3 m). Every window the
+// VAE sees (training, evaluation, use) is therefore moved, rigidly, into the frame of person
+// 0 at the window's first row: that pelvis at x = z = 0, facing +Z (features.h's rule: hips and
+// shoulders). Positions and velocities turn and shift; local rotations, heights and contacts do
+// not change. Later persons use their clip's person 0, so their placement relative to the first
+// person survives, as the flows need it. A window that starts at row 0 of a clip is unchanged.
+struct WindowFrame {
+  float cos_yaw = 1, sin_yaw = 0;  // p' = R (p - o), R a yaw about +Y
+  float origin_x = 0, origin_z = 0;
+};
+// The frame of `leader`'s pose at `row` (raw, unnormalised features).
+WindowFrame window_frame(const FeatureMatrix& leader, int64_t row);
+// Raw feature rows (n, 262) into the window frame and back.
+void to_window_frame(float* rows, int64_t n, const WindowFrame& frame);
+void from_window_frame(float* rows, int64_t n, const WindowFrame& frame);
+
+// Statistics over the windows the model is used on (vae_windows), each in its window frame.
+FeatureStats window_feature_stats(const SequenceSet& set, const VaeConfig& config);
 
 // Reads a split of a dataset (data/dataset.h layouts) at `fps`. Clips of fewer than 3 frames
 // are skipped. Throws Error naming the folder or clip.
@@ -49,10 +71,11 @@ struct VaeBatch {
   std::vector<int> lengths;
 };
 
-// Window [start, start + length) of each sequence (length >= 2), normalised.
+// Window [start, start + length) of each sequence (length >= 1), moved into its window frame
+// (frames: one per sequence, or nullptr to keep the rows as they are), normalised.
 VaeBatch make_batch(const std::vector<const FeatureMatrix*>& sequences,
                     const std::vector<int64_t>& starts, const std::vector<int>& lengths,
-                    const FeatureStats& stats);
+                    const FeatureStats& stats, const std::vector<WindowFrame>* frames = nullptr);
 
 // One optimiser step on a batch, returning its loss before the update.
 class VaeTrainer {
@@ -72,8 +95,9 @@ class VaeTrainer {
 };
 
 // Reconstruction error (deterministic encoding z = mu, no dropout) over whole sequences, cut
-// into the windows the model is used on (vae_windows), in batches.
-PositionError evaluate_vae(const VaeModel& model, const std::vector<FeatureMatrix>& sequences,
+// into the windows the model is used on (vae_windows), each in its window frame, in batches.
+// max_sequences: the first that many sequences only (0: all).
+PositionError evaluate_vae(const VaeModel& model, const SequenceSet& set, size_t max_sequences = 0,
                            int batch = 16);
 
 struct VaeTrainOptions {
