@@ -59,10 +59,11 @@ int run_train_vae(const TrainVaeOptions& o) {
   };
   callbacks.on_epoch = [&](const vae::VaeEpochReport& r) {
     bar.reset();
-    std::printf("epoch %d/%d: loss %.4f (reconstruction %.4f, kl %.2e, position %.2e, velocity "
-                "%.2e, bones %.2e, feet %.2e), lr %.2e, validation %.1f mm, %.0f s\n",
+    std::printf("epoch %d/%d: loss %.4f (reconstruction %.4f, kl %.2e, position %.2e, trajectory %.2e, velocity "
+                "%.2e, bones %.2e, feet %.2e), gradient norm %.3g, lr %.2e, validation %.1f mm, %.0f s\n",
                 r.epoch, r.epochs, r.loss.total, r.loss.reconstruction, r.loss.kl,
-                r.loss.position, r.loss.velocity, r.loss.bone_length, r.loss.foot_contact, r.lr,
+                r.loss.position, r.loss.trajectory, r.loss.velocity, r.loss.bone_length, r.loss.foot_contact,
+                r.grad_norm, r.lr,
                 r.val_mpjpe_mm, r.seconds);
     std::fflush(stdout);
   };

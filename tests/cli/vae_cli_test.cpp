@@ -17,9 +17,9 @@ namespace fs = std::filesystem;
 const char* kTinyConfig = R"({"name": "tiny", "fps": 30, "max_frames": 48, "width": 32,
   "layers": 3, "heads": 2, "ff": 64, "dropout": 0.1, "latent_tokens": 4, "latent_dim": 8,
   "latent_adapter": true,
-  "loss": {"kl": 1e-4, "position": 1, "velocity": 30, "bone_length": 10, "foot_contact": 30},
+  "loss": {"kl": 1e-4, "position": 1, "trajectory": 100, "velocity": 30, "bone_length": 10, "foot_contact": 30},
   "train": {"batch": 8, "lr": 1e-3, "weight_decay": 0, "epochs": 2, "grad_clip": 1,
-            "warmup_steps": 0, "crop_frames": 40, "seed": 1}})";
+            "warmup_steps": 0, "crop_frames": 40, "noise_warmup_steps": 0, "seed": 1}})";
 
 TEST(VaeCliTest, TrainsResumesAndRoundTrips) {
   const fs::path dir = test::scratch_dir();

@@ -82,6 +82,23 @@ TEST(VaeTest, ShapesAndPaddingDoesNotChangeRealFrames) {
     EXPECT_NEAR(alone.out[i], out[T * kFeatureDim + i], 1e-5);
 }
 
+TEST(VaeTest, TheLatentCarriesTheMotionAndTheOutputTheLatent) {
+  VaeModel m = make_vae_model(tiny_config(), unit_stats(), false);
+  const std::vector<int> lengths = {20};
+  std::vector<float> x = random_batch(1, 20, lengths, 1);
+  VaeActs a, b;
+  vae_encode(a, x.data(), lengths.data(), m.store, m.vae, 1, 20, false, {}, nullptr);
+  vae_decode(a, a.z.data(), lengths.data(), m.store, m.vae, 1, 20, {});
+  for (int d = 0; d < kFeatureDim; ++d) x[7 * kFeatureDim + d] += 1.f;  // one frame changes
+  vae_encode(b, x.data(), lengths.data(), m.store, m.vae, 1, 20, false, {}, nullptr);
+  vae_decode(b, b.z.data(), lengths.data(), m.store, m.vae, 1, 20, {});
+  double dmu = 0, dout = 0;
+  for (size_t i = 0; i < a.mu.size(); ++i) dmu += std::abs(a.mu[i] - b.mu[i]);
+  for (size_t i = 0; i < a.out.size(); ++i) dout += std::abs(a.out[i] - b.out[i]);
+  EXPECT_GT(dmu / a.mu.size(), 1e-3);
+  EXPECT_GT(dout / a.out.size(), 1e-3);
+}
+
 TEST(VaeTest, KlTermMatchesItsClosedForm) {
   VaeConfig c = tiny_config();
   c.loss.kl = 0.5f;

@@ -54,7 +54,7 @@ Vae add_vae(nn::ParamStore& store, const VaeConfig& config) {
 
 void vae_encode(VaeActs& acts, const float* x, const int* lengths, const nn::ParamStore& store,
                 const Vae& vae, int B, int T, bool sample, nn::RunMode mode, nn::Rng* rng,
-                nn::FlopCounter* flops) {
+                nn::FlopCounter* flops, float noise_scale) {
   const VaeConfig& c = vae.config;
   const int C = c.width, P = c.latent_tokens, R = c.latent_dim, S = 2 * P + T;
   assert(T <= c.max_frames && (!sample || rng != nullptr));
@@ -94,7 +94,7 @@ void vae_encode(VaeActs& acts, const float* x, const int* lengths, const nn::Par
   // z = mu + exp(logvar / 2) eps, or mu
   acts.eps.assign(n, 0.f);
   if (sample)
-    for (float& e : acts.eps) e = rng->normal();
+    for (float& e : acts.eps) e = noise_scale * rng->normal();
   acts.z.resize(n);
   nn::vae_sample_forward(acts.z.data(), acts.mu.data(), acts.logvar.data(), acts.eps.data(),
                          static_cast<int>(n));

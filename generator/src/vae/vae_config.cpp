@@ -59,10 +59,12 @@ class Reader {
 };
 
 VaeLossWeights loss_from_json(const json& j, const std::string& where) {
-  const Reader r(j, where + ": loss", {"kl", "position", "velocity", "bone_length", "foot_contact"});
+  const Reader r(j, where + ": loss",
+                 {"kl", "position", "trajectory", "velocity", "bone_length", "foot_contact"});
   VaeLossWeights w;
   w.kl = r.number("kl", 0, 1e6);
   w.position = r.number("position", 0, 1e6);
+  w.trajectory = r.number("trajectory", 0, 1e6);
   w.velocity = r.number("velocity", 0, 1e6);
   w.bone_length = r.number("bone_length", 0, 1e6);
   w.foot_contact = r.number("foot_contact", 0, 1e6);
@@ -72,7 +74,7 @@ VaeLossWeights loss_from_json(const json& j, const std::string& where) {
 VaeTrainConfig train_from_json(const json& j, const std::string& where) {
   const Reader r(j, where + ": train",
                  {"batch", "lr", "weight_decay", "epochs", "grad_clip", "warmup_steps",
-                  "crop_frames", "seed"});
+                  "crop_frames", "noise_warmup_steps", "seed"});
   VaeTrainConfig t;
   t.batch = r.integer("batch", 1, 4096);
   t.lr = r.number("lr", 1e-8, 1);
@@ -81,6 +83,7 @@ VaeTrainConfig train_from_json(const json& j, const std::string& where) {
   t.grad_clip = r.number("grad_clip", 1e-6, 1e6);
   t.warmup_steps = r.integer("warmup_steps", 0, 10000000);
   t.crop_frames = r.integer("crop_frames", 2, 100000);
+  t.noise_warmup_steps = r.integer("noise_warmup_steps", 0, 100000000);
   t.seed = r.unsigned64("seed");
   return t;
 }
@@ -144,6 +147,7 @@ json vae_config_json(const VaeConfig& c) {
           {"loss",
            {{"kl", c.loss.kl},
             {"position", c.loss.position},
+            {"trajectory", c.loss.trajectory},
             {"velocity", c.loss.velocity},
             {"bone_length", c.loss.bone_length},
             {"foot_contact", c.loss.foot_contact}}},
@@ -155,6 +159,7 @@ json vae_config_json(const VaeConfig& c) {
             {"grad_clip", c.train.grad_clip},
             {"warmup_steps", c.train.warmup_steps},
             {"crop_frames", c.train.crop_frames},
+            {"noise_warmup_steps", c.train.noise_warmup_steps},
             {"seed", c.train.seed}}}};
 }
 

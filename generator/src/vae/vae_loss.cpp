@@ -18,6 +18,17 @@ constexpr int J = kNumJoints;
 
 size_t at(int b, int T, int t) { return (static_cast<size_t>(b) * T + t) * F; }
 
+// SmoothL1 with a transition at kGeometricBeta_m: quadratic below a centimetre, linear above, so
+// the pull towards the data does not fade as errors shrink from metres to millimetres (a squared
+// error in metres gives a 1 cm error a gradient 100 times smaller than a 1 m one).
+inline double huber(double e) {
+  const double a = std::abs(e);
+  return a < kGeometricBeta_m ? 0.5 * e * e / kGeometricBeta_m : a - 0.5 * kGeometricBeta_m;
+}
+inline double huber_grad(double e) {
+  return std::abs(e) < kGeometricBeta_m ? e / kGeometricBeta_m : (e > 0 ? 1.0 : -1.0);
+}
+
 // Joint j's position in metres from a normalised feature row.
 inline void position_of(const float* row, int j, const FeatureStats& s, float p[3]) {
   for (int k = 0; k < 3; ++k) {
@@ -29,7 +40,7 @@ inline void position_of(const float* row, int j, const FeatureStats& s, float p[
 // The geometric terms on de-normalised positions, with their gradient w.r.t. the decoded
 // positions added into dp (B, T, 66) in metres.
 struct GeometricTerms {
-  double position = 0, velocity = 0, bone_length = 0, foot_contact = 0;
+  double position = 0, trajectory = 0, velocity = 0, bone_length = 0, foot_contact = 0;
 };
 
 GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureStats& s,
@@ -43,6 +54,7 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
   GeometricTerms g;
   dp.assign(static_cast<size_t>(B) * T * 66, 0.f);
   const double n_pos = static_cast<double>(frames) * 66, n_bone = static_cast<double>(frames) * 21;
+  const double n_traj = static_cast<double>(frames) * 3;
   const double n_vel = std::max<int64_t>(pairs, 1) * 66.0, n_fc = std::max<int64_t>(pairs, 1) * 4.0;
   for (int b = 0; b < B; ++b) {
     for (int t = 0; t < a.lengths[b]; ++t) {
@@ -58,8 +70,11 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
       for (int j = 0; j < J; ++j)
         for (int k = 0; k < 3; ++k) {
           const double e = ph[j][k] - pr[j][k];
-          g.position += e * e;
-          d[3 * j + k] += static_cast<float>(w.position * 2 * e / n_pos);
+          g.position += huber(e);
+          d[3 * j + k] += static_cast<float>(w.position * huber_grad(e) / n_pos);
+          if (j != kPelvis) continue;
+          g.trajectory += huber(e);
+          d[k] += static_cast<float>(w.trajectory * huber_grad(e) / n_traj);
         }
       // bone lengths
       for (int j = 1; j < J; ++j) {
@@ -73,10 +88,10 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
         lh = std::sqrt(lh);
         lr = std::sqrt(lr);
         const double e = lh - lr;
-        g.bone_length += e * e;
+        g.bone_length += huber(e);
         if (lh < 1e-9) continue;
         for (int k = 0; k < 3; ++k) {
-          const float gk = static_cast<float>(w.bone_length * 2 * e / n_bone * vh[k] / lh);
+          const float gk = static_cast<float>(w.bone_length * huber_grad(e) / n_bone * vh[k] / lh);
           d[3 * j + k] += gk;
           d[3 * q + k] -= gk;
         }
@@ -92,8 +107,8 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
         position_of(ref1, j, s, qr);
         for (int k = 0; k < 3; ++k) {
           const double e = (qh[k] - ph[j][k]) - (qr[k] - pr[j][k]);
-          g.velocity += e * e;
-          const float gk = static_cast<float>(w.velocity * 2 * e / n_vel);
+          g.velocity += huber(e);
+          const float gk = static_cast<float>(w.velocity * huber_grad(e) / n_vel);
           d1[3 * j + k] += gk;
           d[3 * j + k] -= gk;
         }
@@ -106,8 +121,8 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
         position_of(out1, j, s, qh);
         for (int k = 0; k < 3; ++k) {
           const double v = qh[k] - ph[j][k];
-          g.foot_contact += v * v;
-          const float gk = static_cast<float>(w.foot_contact * 2 * v / n_fc);
+          g.foot_contact += huber(v);
+          const float gk = static_cast<float>(w.foot_contact * huber_grad(v) / n_fc);
           d1[3 * j + k] += gk;
           d[3 * j + k] -= gk;
         }
@@ -115,6 +130,7 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
     }
   }
   g.position = frames > 0 ? w.position * g.position / n_pos : 0.0;
+  g.trajectory = frames > 0 ? w.trajectory * g.trajectory / n_traj : 0.0;
   g.bone_length = frames > 0 ? w.bone_length * g.bone_length / n_bone : 0.0;
   g.velocity = w.velocity * g.velocity / n_vel;
   g.foot_contact = w.foot_contact * g.foot_contact / n_fc;
@@ -206,6 +222,7 @@ VaeLossTerms vae_loss(const VaeActs& a, const float* x, const FeatureStats& s,
   std::vector<float> dp;
   const GeometricTerms g = geometric_terms(a, x, s, config.loss, dp);
   terms.position = g.position;
+  terms.trajectory = g.trajectory;
   terms.velocity = g.velocity;
   terms.bone_length = g.bone_length;
   terms.foot_contact = g.foot_contact;
@@ -213,7 +230,7 @@ VaeLossTerms vae_loss(const VaeActs& a, const float* x, const FeatureStats& s,
   for (size_t r = 0; r < n; ++r)
     for (int d = 0; d < 66; ++d) dout[r * F + d] += dp[r * 66 + d] * s.std[kFeaturePosOffset + d];
 
-  terms.total = terms.reconstruction + terms.kl + terms.position + terms.velocity +
+  terms.total = terms.reconstruction + terms.kl + terms.position + terms.trajectory + terms.velocity +
                 terms.bone_length + terms.foot_contact;
   return terms;
 }

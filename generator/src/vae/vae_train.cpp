@@ -55,7 +55,7 @@ void trim_log(const fs::path& path, int epochs) {
 
 json loss_json(const VaeLossTerms& l) {
   return {{"total", l.total},       {"reconstruction", l.reconstruction},
-          {"kl", l.kl},             {"position", l.position},
+          {"kl", l.kl},             {"position", l.position}, {"trajectory", l.trajectory},
           {"velocity", l.velocity}, {"bone_length", l.bone_length},
           {"foot_contact", l.foot_contact}};
 }
@@ -65,14 +65,15 @@ void add_into(VaeLossTerms& sum, const VaeLossTerms& l) {
   sum.reconstruction += l.reconstruction;
   sum.kl += l.kl;
   sum.position += l.position;
+  sum.trajectory += l.trajectory;
   sum.velocity += l.velocity;
   sum.bone_length += l.bone_length;
   sum.foot_contact += l.foot_contact;
 }
 
 VaeLossTerms divided(VaeLossTerms l, double n) {
-  for (double* v : {&l.total, &l.reconstruction, &l.kl, &l.position, &l.velocity, &l.bone_length,
-                    &l.foot_contact})
+  for (double* v : {&l.total, &l.reconstruction, &l.kl, &l.position, &l.trajectory, &l.velocity,
+                    &l.bone_length, &l.foot_contact})
     *v /= std::max(n, 1.0);
   return l;
 }
@@ -191,12 +192,12 @@ VaeTrainer::VaeTrainer(VaeModel& model)
       adamw_(model.store, nn::AdamWConfig{model.config.train.lr, 0.9f, 0.999f, 1e-8f,
                                           model.config.train.weight_decay}) {}
 
-VaeLossTerms VaeTrainer::step(const VaeBatch& batch, float lr, nn::Rng& rng) {
+VaeLossTerms VaeTrainer::step(const VaeBatch& batch, float lr, nn::Rng& rng, float noise_scale) {
   nn::ParamStore& store = model_.store;
   const nn::RunMode mode{true, &rng};
   store.zero_grad();
   vae_encode(acts_, batch.x.data(), batch.lengths.data(), store, model_.vae, batch.B, batch.T,
-             /*sample=*/true, mode, &rng);
+             /*sample=*/true, mode, &rng, nullptr, noise_scale);
   vae_decode(acts_, acts_.z.data(), batch.lengths.data(), store, model_.vae, batch.B, batch.T,
              mode);
   const VaeLossTerms loss =
@@ -334,6 +335,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
     const auto epoch_start = std::chrono::steady_clock::now();
     const std::vector<Item> items = epoch_items(train, config, epoch);
     VaeLossTerms sum;
+    double grad_norm_sum = 0;
     int64_t steps = 0;
     for (size_t first = 0; first < items.size(); first += config.train.batch, ++steps) {
       std::vector<const FeatureMatrix*> seqs;
@@ -351,8 +353,11 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
       const VaeBatch batch = make_batch(seqs, starts, lengths, model.stats, &frames);
       const int64_t step = trainer.optimiser().step_count();
       nn::Rng rng = stream(config.train.seed, kStepStream, static_cast<uint64_t>(step));
-      const VaeLossTerms loss = trainer.step(batch, nn::cosine_lr(schedule, step), rng);
+      const int warmup = config.train.noise_warmup_steps;
+      const float noise = warmup > 0 ? std::min(1.f, static_cast<float>(step) / warmup) : 1.f;
+      const VaeLossTerms loss = trainer.step(batch, nn::cosine_lr(schedule, step), rng, noise);
       add_into(sum, loss);
+      grad_norm_sum += trainer.last_grad_norm();
       if (callbacks.on_step) callbacks.on_step(epoch, steps + 1, batches_per_epoch, loss.total);
     }
     VaeEpochReport report;
@@ -361,6 +366,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
     report.step = trainer.optimiser().step_count();
     report.lr = nn::cosine_lr(schedule, report.step);
     report.loss = divided(sum, static_cast<double>(steps));
+    report.grad_norm = grad_norm_sum / std::max<int64_t>(steps, 1);
     if (val) report.val_mpjpe_mm = evaluate_vae(model, *val, o.eval_sequences).mean_mm();
     report.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
@@ -374,6 +380,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
                      {"step", report.step},
                      {"lr", report.lr},
                      {"loss", loss_json(report.loss)},
+                     {"grad_norm", report.grad_norm},
                      {"val_mpjpe_mm", report.val_mpjpe_mm},
                      {"seconds", report.seconds}});
     save_vae_model(o.out / "vae.safetensors", model,

@@ -73,11 +73,12 @@ struct VaeScratch {
 };
 
 // x: (B, T, F) normalised features, zero beyond each length; lengths: (B) in [1, T], T <=
-// max_frames. With `sample` the latent is drawn (eps from rng), otherwise z = mu. Fills acts up
-// to acts.z.
+// max_frames. With `sample` the latent is drawn (eps = noise_scale * N(0, I) from rng; a scale
+// below 1 anneals the noise in at the start of training), otherwise z = mu. Fills acts up to
+// acts.z.
 void vae_encode(VaeActs& acts, const float* x, const int* lengths, const nn::ParamStore& store,
                 const Vae& vae, int B, int T, bool sample, nn::RunMode mode, nn::Rng* rng,
-                nn::FlopCounter* flops = nullptr);
+                nn::FlopCounter* flops = nullptr, float noise_scale = 1.f);
 
 // Decodes z: (B, P, R) into acts.out (B, T, F) for sequences of `lengths` rows. z may be
 // acts.z itself.

@@ -4,9 +4,10 @@
 //   {"name": "umf-small", "fps": 30, "max_frames": 300,
 //    "width": 128, "layers": 5, "heads": 4, "ff": 256, "dropout": 0.1,
 //    "latent_tokens": 16, "latent_dim": 32, "latent_adapter": true,
-//    "loss": {"kl": 1e-4, "position": 1, "velocity": 30, "bone_length": 10, "foot_contact": 30},
+//    "loss": {"kl": 1e-4, "position": 1, "trajectory": 100, "velocity": 30, "bone_length": 10,
+//             "foot_contact": 30},
 //    "train": {"batch": 32, "lr": 1e-4, "weight_decay": 0, "epochs": 40, "grad_clip": 1,
-//              "warmup_steps": 100, "crop_frames": 120, "seed": 1}}
+//              "warmup_steps": 100, "crop_frames": 120, "noise_warmup_steps": 0, "seed": 1}}
 //
 // Reading is strict: every key is required except "name", unknown keys are errors, and sizes are
 // checked (width divisible by heads, layers odd, latent_dim == width without the adapter).
@@ -21,7 +22,8 @@ namespace umf::vae {
 
 struct VaeLossWeights {
   float kl = 1e-4f;           // times KL(q || N(0, I)) averaged over latent elements (MLD, UMF)
-  float position = 1.f;       // decoded joint positions, mean squared error, m^2
+  float position = 1.f;       // decoded joint positions (InterGen's POSE)
+  float trajectory = 100.f;   // the pelvis' position: where the person is (InterGen's TR)
   float velocity = 30.f;      // frame-to-frame joint displacements (InterGen's VEL weight)
   float bone_length = 10.f;   // bone lengths (InterGen's BL)
   float foot_contact = 30.f;  // squared displacement of feet the data marks as in contact (FC)
@@ -36,6 +38,8 @@ struct VaeTrainConfig {
   float grad_clip = 1.f;      // global gradient norm
   int warmup_steps = 100;
   int crop_frames = 120;      // random crops of at most this many feature rows (speed)
+  int noise_warmup_steps = 0; // the latent noise grows linearly from 0 to 1 over these steps:
+                              // the decoder learns to read the latent before noise can hide it
   uint64_t seed = 1;
   bool operator==(const VaeTrainConfig&) const = default;
 };

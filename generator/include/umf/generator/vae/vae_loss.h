@@ -5,13 +5,17 @@
 //   reconstruction = SmoothL1(out, x), the mean over valid rows and the 262 dims
 //   kl             = loss.kl * KL(N(mu, exp(logvar)) || N(0, I)) / (P * R)   (a per-element mean,
 //                    MLD's and UMF's convention for their weight 1e-4)
-//   position       = loss.position * mean over valid rows and 66 coordinates of (p^ - p)^2
+//   position       = loss.position * mean over valid rows and 66 coordinates of h(p^ - p)
+//   trajectory     = loss.trajectory * the same for the pelvis' 3 coordinates (where the person
+//                    is: the other geometric terms do not see it)
 //   velocity       = loss.velocity * the same for p[t+1] - p[t] over valid pairs of rows
-//   bone_length    = loss.bone_length * mean over valid rows and the 21 bones of (l^ - l)^2
-//   foot_contact   = loss.foot_contact * mean over valid pairs and the 4 contact joints of
-//                    c * |p^[t+1] - p^[t]|^2, c = the data's contact flag at t
+//   bone_length    = loss.bone_length * mean over valid rows and the 21 bones of h(l^ - l)
+//   foot_contact   = loss.foot_contact * mean over valid pairs, the 4 contact joints and 3 axes
+//                    of c * h(p^[t+1] - p^[t]), c = the data's contact flag at t
 // where p^ / p are the decoded / data joint positions in metres (features [0:66) de-normalised,
-// the canonical frame C of features.h) and l the bone lengths |p_j - p_parent(j)|.
+// the window frame of vae_train.h), l the bone lengths |p_j - p_parent(j)|, and h the SmoothL1
+// of beta kGeometricBeta_m (metres): the features' positions spread over metres, and a squared
+// error would stop pulling long before the millimetres the VAE is judged by.
 #pragma once
 
 #include <vector>
@@ -24,6 +28,7 @@ namespace umf::vae {
 // Per-dimension mean and standard deviation of the training features (std floored at
 // kMinFeatureStd: constant dims would otherwise blow up).
 inline constexpr float kMinFeatureStd = 0.01f;
+inline constexpr double kGeometricBeta_m = 0.01;
 struct FeatureStats {
   std::vector<float> mean;  // (262)
   std::vector<float> std;   // (262)
@@ -53,8 +58,8 @@ void normalise_features(float* rows, int64_t n, const FeatureStats& stats);
 void denormalise_features(float* rows, int64_t n, const FeatureStats& stats);
 
 struct VaeLossTerms {
-  double total = 0, reconstruction = 0, kl = 0, position = 0, velocity = 0, bone_length = 0,
-         foot_contact = 0;
+  double total = 0, reconstruction = 0, kl = 0, position = 0, trajectory = 0, velocity = 0,
+         bone_length = 0, foot_contact = 0;
 };
 
 // The loss of a training forward (acts after vae_encode with sample + vae_decode of acts.z) and

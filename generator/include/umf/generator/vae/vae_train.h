@@ -81,7 +81,8 @@ VaeBatch make_batch(const std::vector<const FeatureMatrix*>& sequences,
 class VaeTrainer {
  public:
   explicit VaeTrainer(VaeModel& model);
-  VaeLossTerms step(const VaeBatch& batch, float lr, nn::Rng& rng);
+  // noise_scale: the latent noise's scale (train.noise_warmup_steps).
+  VaeLossTerms step(const VaeBatch& batch, float lr, nn::Rng& rng, float noise_scale = 1.f);
   nn::AdamW& optimiser() { return adamw_; }
   double last_grad_norm() const { return grad_norm_; }
 
@@ -116,6 +117,7 @@ struct VaeEpochReport {
   float lr = 0;
   double seconds = 0;  // this epoch
   VaeLossTerms loss;   // means over its steps
+  double grad_norm = 0;  // mean global gradient norm before clipping
   double val_mpjpe_mm = -1;
 };
 
