@@ -1,6 +1,8 @@
 // VAE model files (vae_model.h).
 #include "umf/generator/vae/vae_model.h"
 
+#include <cmath>
+
 #include "umf/generator/nn/safetensors.h"
 #include "umf/motion/error.h"
 
@@ -32,6 +34,19 @@ std::string vae_config_summary(const VaeConfig& c) {
          (c.latent_adapter ? ", adapter)" : ", no adapter)");
 }
 
+// The Transformer's sinusoids, pe[t, 2i] = sin(t w_i), pe[t, 2i+1] = cos(t w_i), w_i =
+// 10000^(-2i / C): the learned positional embeddings start from them, so that neighbouring
+// frames start out similar (from N(0, 0.02^2) every frame's query is unrelated to the next).
+// On the corpus the first epochs came out a few percent better; they are learned from there.
+static void fill_sinusoids(float* table, int rows, int C) {
+  for (int t = 0; t < rows; ++t)
+    for (int i = 0; 2 * i < C; ++i) {
+      const double w = std::pow(10000.0, -2.0 * i / C);
+      table[t * C + 2 * i] = static_cast<float>(std::sin(t * w));
+      if (2 * i + 1 < C) table[t * C + 2 * i + 1] = static_cast<float>(std::cos(t * w));
+    }
+}
+
 VaeModel make_vae_model(const VaeConfig& config, FeatureStats stats, bool with_grads) {
   VaeModel m;
   m.config = config;
@@ -40,6 +55,10 @@ VaeModel make_vae_model(const VaeConfig& config, FeatureStats stats, bool with_g
   m.store.allocate(with_grads);
   nn::Rng rng(config.train.seed);
   m.store.initialise(rng);
+  const int C = config.width;
+  fill_sinusoids(m.store.value(m.vae.pos_encoder), 2 * config.latent_tokens + config.max_frames,
+                 C);
+  fill_sinusoids(m.store.value(m.vae.pos_decoder), config.max_frames, C);
   return m;
 }
 
