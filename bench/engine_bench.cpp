@@ -30,16 +30,6 @@ double median_seconds_of(int repeats, Fn&& fn) {
   return times[times.size() / 2];
 }
 
-double gemm_peak_gflops(int repeats) {
-  constexpr int n = 512;
-  using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  const Matrix a = Matrix::Random(n, n), b = Matrix::Random(n, n);
-  Matrix c(n, n);
-  c.noalias() = a * b;  // warm-up
-  const double seconds = median_seconds_of(repeats * 4, [&] { c.noalias() = a * b; });
-  return 2.0 * n * n * n / seconds / 1e9;
-}
-
 nlohmann::json bench_engine(const BenchOptions& options, std::ostream& log) {
   if (options.threads > 0) omp_set_num_threads(options.threads);
   const int threads = omp_get_max_threads();
@@ -96,6 +86,16 @@ nlohmann::json bench_engine(const BenchOptions& options, std::ostream& log) {
 }
 
 }  // namespace
+
+double gemm_peak_gflops(int repeats) {
+  constexpr int n = 512;
+  using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Matrix a = Matrix::Random(n, n), b = Matrix::Random(n, n);
+  Matrix c(n, n);
+  c.noalias() = a * b;  // warm-up
+  const double seconds = median_seconds_of(repeats * 4, [&] { c.noalias() = a * b; });
+  return 2.0 * n * n * n / seconds / 1e9;
+}
 
 const Benchmark& engine_benchmark() {
   static const Benchmark b{"engine",

@@ -96,6 +96,7 @@ const std::vector<Benchmark>& benchmarks() {
       retarget_benchmark(),
       sim_benchmark(),
       bridge_benchmark(),
+      vae_benchmark(),
   };
   return all;
 }

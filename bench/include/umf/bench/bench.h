@@ -25,6 +25,13 @@ struct Benchmark {
 // The engine benchmark (engine_bench.cpp).
 const Benchmark& engine_benchmark();
 
+// Eigen's float32 GEMM on a 512^3 product, GFLOP/s (median of 4 x repeats): the peak the
+// engine's figures are a fraction of.
+double gemm_peak_gflops(int repeats);
+
+// The VAE benchmark: encode + decode of one 300-frame person (vae_bench.cpp).
+const Benchmark& vae_benchmark();
+
 // The corpus-building benchmark (corpus_bench.cpp).
 const Benchmark& corpus_benchmark();
 
