@@ -121,36 +121,39 @@ WindowFrame window_frame(const FeatureMatrix& leader, int64_t row) {
   return f;
 }
 
+namespace {
+
+// (x, z) <- (c x + s z, -s x + c z): the yaw of a window frame (s = -sin for its inverse).
+inline void yaw_xz(float* v, float c, float s) {
+  const float x = v[0], z = v[2];
+  v[0] = c * x + s * z;
+  v[2] = -s * x + c * z;
+}
+
+}  // namespace
+
 void to_window_frame(float* rows, int64_t n, const WindowFrame& f) {
-  const float c = f.cos_yaw, s = f.sin_yaw;
   for (int64_t r = 0; r < n; ++r) {
     float* row = rows + r * F;
     for (int j = 0; j < kNumJoints; ++j) {
       float* pos = row + kFeaturePosOffset + 3 * j;
-      const float x = pos[0] - f.origin_x, z = pos[2] - f.origin_z;
-      pos[0] = c * x + s * z;
-      pos[2] = -s * x + c * z;
-      float* vel = row + kFeatureVelOffset + 3 * j;
-      const float vx = vel[0], vz = vel[2];
-      vel[0] = c * vx + s * vz;
-      vel[2] = -s * vx + c * vz;
+      pos[0] -= f.origin_x;
+      pos[2] -= f.origin_z;
+      yaw_xz(pos, f.cos_yaw, f.sin_yaw);
+      yaw_xz(row + kFeatureVelOffset + 3 * j, f.cos_yaw, f.sin_yaw);
     }
   }
 }
 
 void from_window_frame(float* rows, int64_t n, const WindowFrame& f) {
-  const float c = f.cos_yaw, s = f.sin_yaw;
   for (int64_t r = 0; r < n; ++r) {
     float* row = rows + r * F;
     for (int j = 0; j < kNumJoints; ++j) {
       float* pos = row + kFeaturePosOffset + 3 * j;
-      const float x = pos[0], z = pos[2];
-      pos[0] = f.origin_x + c * x - s * z;
-      pos[2] = f.origin_z + s * x + c * z;
-      float* vel = row + kFeatureVelOffset + 3 * j;
-      const float vx = vel[0], vz = vel[2];
-      vel[0] = c * vx - s * vz;
-      vel[2] = s * vx + c * vz;
+      yaw_xz(pos, f.cos_yaw, -f.sin_yaw);
+      pos[0] += f.origin_x;
+      pos[2] += f.origin_z;
+      yaw_xz(row + kFeatureVelOffset + 3 * j, f.cos_yaw, -f.sin_yaw);
     }
   }
 }
