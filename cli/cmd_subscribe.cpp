@@ -89,7 +89,11 @@ int run_subscribe(const SubscribeCommandOptions& o) {
   while (!g_interrupted && !ended && (o.max_frames == 0 || frames < o.max_frames)) {
     if (!sub.receive(m, std::min(wait_of(o), std::chrono::milliseconds(200)))) {
       if (bridge::Clock::now() - last_message < wait_of(o)) continue;
-      if (recorder) fail(o.pub, "no message for " + std::to_string(o.timeout_s) + " s");
+      if (recorder) {
+        char seconds[32];
+        std::snprintf(seconds, sizeof seconds, "%g", o.timeout_s);
+        fail(o.pub, std::string("no message for ") + seconds + " s; nothing recorded");
+      }
       break;
     }
     last_message = m.received;
