@@ -315,10 +315,12 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
   std::optional<SequenceSet> val;
   if (o.eval_sequences > 0) val = load_sequences(o.data, "val", config.fps, false);
 
-  VaeModel model = make_vae_model(config, window_feature_stats(train, config), true);
+  // a resumed run keeps the statistics it was trained with (the same data gives the same ones)
+  FeatureStats stats = resumed ? vae_stats_of(resumed->metadata, checkpoint.string())
+                               : window_feature_stats(train, config);
+  VaeModel model = make_vae_model(config, std::move(stats), true);
   VaeTrainer trainer(model);
   if (resumed) {
-    model.stats = vae_stats_of(resumed->metadata, checkpoint.string());
     const auto metadata = nn::load_training_state(checkpoint, model.store, trainer.optimiser(),
                                                   nullptr);
     first_epoch = std::stoi(metadata.at("epoch"));
