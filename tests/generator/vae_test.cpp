@@ -149,6 +149,34 @@ double loss_of(VaeModel& m, const std::vector<float>& x, const std::vector<int>&
   return vae_loss(a, x.data(), m.stats, m.config, dout, dmu, dlogvar).total;
 }
 
+// Regression: the foot-contact term once pulled flagged feet to zero velocity, though the data's
+// flag (velocity^2 < 0.001) allows ~3 cm per frame; the VAE learnt to freeze the feet and left them
+// metres behind the body. A perfect reconstruction of a foot sliding 2 cm per frame in contact
+// costs nothing and gets no gradient.
+TEST(VaeTest, PerfectReconstructionOfAMovingFootInContactCostsNothing) {
+  VaeConfig c = tiny_config();
+  const int T = 10;
+  VaeActs a;
+  a.B = 1;
+  a.T = T;
+  a.lengths = {T};
+  a.mu.assign(static_cast<size_t>(c.latent_tokens) * c.latent_dim, 0.f);
+  a.logvar = a.mu;
+  std::vector<float> x(static_cast<size_t>(T) * kFeatureDim, 0.f);
+  for (int t = 0; t < T; ++t) {
+    float* row = &x[static_cast<size_t>(t) * kFeatureDim];
+    for (int j = 0; j < kNumJoints; ++j) row[kFeaturePosOffset + 3 * j + 1] = 0.1f * j;
+    row[kFeaturePosOffset + 3 * kContactJoints[0] + 2] = 0.02f * t;  // left ankle slides along +Z
+    for (int k = 0; k < kFeatureContactDim; ++k) row[kFeatureContactOffset + k] = 1.f;
+  }
+  a.out = x;
+  std::vector<float> dout, dmu, dlogvar;
+  const VaeLossTerms l = vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar);
+  EXPECT_EQ(l.foot_contact, 0.0);
+  EXPECT_NEAR(l.total, 0.0, 1e-9);  // float rounding in the other terms
+  for (float g : dout) ASSERT_NEAR(g, 0.f, 1e-6f);
+}
+
 TEST(VaeTest, GradientsMatchFiniteDifferences) {
   for (const bool adapter : {true, false}) {
     VaeConfig c = tiny_config();

@@ -117,12 +117,16 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
         const int dim = kFeatureContactOffset + c;
         if (ref[dim] * s.std[dim] + s.mean[dim] < 0.5f) continue;  // the data's flag: not in contact
         const int j = kContactJoints[c];
-        float qh[3];
+        // against the data's own displacement, not against zero: the flag allows up to ~3 cm
+        // per frame, and a pull towards standing still on every flagged frame outweighs the
+        // velocity term and leaves the feet behind the body (metres by a window's end)
+        float qh[3], qr[3];
         position_of(out1, j, s, qh);
+        position_of(ref1, j, s, qr);
         for (int k = 0; k < 3; ++k) {
-          const double v = qh[k] - ph[j][k];
-          g.foot_contact += huber(v);
-          const float gk = static_cast<float>(w.foot_contact * huber_grad(v) / n_fc);
+          const double e = (qh[k] - ph[j][k]) - (qr[k] - pr[j][k]);
+          g.foot_contact += huber(e);
+          const float gk = static_cast<float>(w.foot_contact * huber_grad(e) / n_fc);
           d1[3 * j + k] += gk;
           d[3 * j + k] -= gk;
         }

@@ -26,7 +26,7 @@ struct VaeLossWeights {
   float trajectory = 100.f;   // the pelvis' position: where the person is (InterGen's TR)
   float velocity = 30.f;      // frame-to-frame joint displacements (InterGen's VEL weight)
   float bone_length = 10.f;   // bone lengths (InterGen's BL)
-  float foot_contact = 30.f;  // squared displacement of feet the data marks as in contact (FC)
+  float foot_contact = 30.f;  // displacement error of feet the data marks as in contact (FC)
   bool operator==(const VaeLossWeights&) const = default;
 };
 

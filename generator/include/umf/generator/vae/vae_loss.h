@@ -11,7 +11,10 @@
 //   velocity       = loss.velocity * the same for p[t+1] - p[t] over valid pairs of rows
 //   bone_length    = loss.bone_length * mean over valid rows and the 21 bones of h(l^ - l)
 //   foot_contact   = loss.foot_contact * mean over valid pairs, the 4 contact joints and 3 axes
-//                    of c * h(p^[t+1] - p^[t]), c = the data's contact flag at t
+//                    of c * h(p^[t+1] - p^[t] - (p[t+1] - p[t])), c = the data's contact
+//                    flag at t: a foot in contact moves as the data's does (InterGen pulls it
+//                    to zero, but the flag allows up to ~3 cm per frame, and that pull froze the
+//                    feet of our first trained VAE metres behind the body)
 // where p^ / p are the decoded / data joint positions in metres (features [0:66) de-normalised,
 // the window frame of vae_train.h), l the bone lengths |p_j - p_parent(j)|, and h the SmoothL1
 // of beta kGeometricBeta_m (metres): the features' positions spread over metres, and a squared
