@@ -1,0 +1,29 @@
+// S-Flow's semi-noisy flow for one responder (../shared/docs/UMF-method.md, section 4): two paths
+// share one time t and one network input, concat(x_r, x_a) on the channel axis, (P, 2R):
+//   context path:   x_r = t C + (1 - t) eps,  target C - eps   (rebuild the context from noise)
+//   reaction path:  x_a = t W + (1 - t) C,    target W - C     (the context is the flow's start)
+// with W the responder's latent, C the context adapter's summary of the persons before it and
+// eps ~ N(0, I), all (P, R). Sampling starts from concat(eps, C) at t = 0 and keeps the x_a half
+// at t = 1.
+#pragma once
+
+#include <vector>
+
+namespace umf::flow {
+
+struct SFlowExample {
+  std::vector<float> input;     // (P, 2R) concat(x_r, x_a)
+  std::vector<float> target_r;  // (P, R) C - eps
+  std::vector<float> target_a;  // (P, R) W - C
+  double t = 0;
+};
+SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>& C,
+                           const std::vector<float>& eps, int P, int R, double t);
+
+// concat(a, b) per token: (P, R) x 2 -> (P, 2R); and the two halves back.
+std::vector<float> concat_channels(const std::vector<float>& a, const std::vector<float>& b, int P,
+                                   int R);
+std::vector<float> first_half(const std::vector<float>& x, int P, int R);   // (P, 2R) -> (P, R)
+std::vector<float> second_half(const std::vector<float>& x, int P, int R);  // (P, 2R) -> (P, R)
+
+}  // namespace umf::flow

@@ -1,0 +1,108 @@
+// Flow integration (Euler, RK4), classifier-free guidance and S-Flow's two paths.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "errors.h"
+#include "umf/generator/flow/sflow_paths.h"
+#include "umf/generator/flow/solver.h"
+#include "umf/generator/nn/rng.h"
+
+namespace umf::flow {
+namespace {
+
+// dx/dt = A x, A = [[-0.5, 2], [-2, -0.5]]: a damped rotation with the exact solution
+// x(t) = e^{-t/2} [[cos 2t, sin 2t], [-sin 2t, cos 2t]] x(0).
+void damped_rotation(const std::vector<float>& x, double, std::vector<float>& v) {
+  v = {-0.5f * x[0] + 2 * x[1], -2 * x[0] - 0.5f * x[1]};
+}
+
+double error_at_one(Solver solver, int steps) {
+  const std::vector<float> x = integrate({1.f, 0.f}, 0.0, 1.0, steps, solver, damped_rotation);
+  const double decay = std::exp(-0.5), c = std::cos(2.0), s = std::sin(2.0);
+  return std::hypot(x[0] - decay * c, x[1] - decay * -s);
+}
+
+TEST(FlowSolverTest, EulerAndRk4OnALinearField) {
+  // one Euler step is x + h A x
+  const std::vector<float> one = integrate({1.f, 0.f}, 0.0, 1.0, 1, Solver::kEuler, damped_rotation);
+  EXPECT_FLOAT_EQ(one[0], 0.5f);
+  EXPECT_FLOAT_EQ(one[1], -2.f);
+  // RK4 is fourth order, Euler first: halving the step divides their errors by ~16 and ~2
+  const double euler10 = error_at_one(Solver::kEuler, 10), euler20 = error_at_one(Solver::kEuler, 20);
+  const double rk10 = error_at_one(Solver::kRk4, 10), rk20 = error_at_one(Solver::kRk4, 20);
+  EXPECT_GT(euler10, 0.05);
+  EXPECT_LT(rk10, 1e-4);
+  EXPECT_NEAR(euler10 / euler20, 2.0, 0.3);
+  EXPECT_NEAR(rk10 / rk20, 16.0, 3.0);
+}
+
+TEST(FlowSolverTest, TimeDependentFieldSeesTheRightTimes) {
+  // dx/dt = 2 t on [0.2, 1]: x(1) = x(0) + 1 - 0.04; RK4 is exact for it, Euler sums left ends
+  const VelocityField field = [](const std::vector<float>& x, double t, std::vector<float>& v) {
+    v.assign(x.size(), static_cast<float>(2 * t));
+  };
+  EXPECT_NEAR(integrate({0.f}, 0.2, 1.0, 3, Solver::kRk4, field)[0], 0.96, 1e-6);
+  const double h = 0.8 / 4;
+  double euler = 0;
+  for (int i = 0; i < 4; ++i) euler += h * 2 * (0.2 + i * h);
+  EXPECT_NEAR(integrate({0.f}, 0.2, 1.0, 4, Solver::kEuler, field)[0], euler, 1e-6);
+}
+
+TEST(FlowSolverTest, GuidanceMixesConditionalAndUnconditional) {
+  const std::vector<float> c = {1.f, -2.f, 0.5f}, u = {0.f, 1.f, 0.5f};
+  std::vector<float> v;
+  guided_velocity(c, u, 1.f, v);
+  EXPECT_EQ(v, c);  // w = 1 is the conditional velocity
+  guided_velocity(c, u, 0.f, v);
+  EXPECT_EQ(v, u);
+  guided_velocity(c, u, 3.f, v);
+  EXPECT_FLOAT_EQ(v[0], 3.f);
+  EXPECT_FLOAT_EQ(v[1], 1.f - 9.f);
+  EXPECT_FLOAT_EQ(v[2], 0.5f);
+}
+
+TEST(FlowSolverTest, SolverNames) {
+  EXPECT_EQ(parse_solver("euler", "--solver"), Solver::kEuler);
+  EXPECT_EQ(parse_solver("rk4", "--solver"), Solver::kRk4);
+  EXPECT_STREQ(solver_name(Solver::kRk4), "rk4");
+  EXPECT_EQ(test::error_of([] { parse_solver("heun", "--solver"); }),
+            "--solver: unknown solver 'heun' (expected euler or rk4)");
+}
+
+TEST(SFlowPathsTest, BothPathsInputsAndTargets) {
+  const int P = 3, R = 2;
+  nn::Rng rng(3);
+  std::vector<float> W(P * R), C(P * R), eps(P * R);
+  for (auto* v : {&W, &C, &eps})
+    for (float& x : *v) x = rng.normal();
+  const double t = 0.25;
+  const SFlowExample ex = sflow_example(W, C, eps, P, R, t);
+  ASSERT_EQ(ex.input.size(), size_t(P) * 2 * R);
+  const std::vector<float> x_r = first_half(ex.input, P, R), x_a = second_half(ex.input, P, R);
+  for (int i = 0; i < P * R; ++i) {
+    EXPECT_FLOAT_EQ(x_r[i], t * C[i] + (1 - t) * eps[i]);  // noise -> context
+    EXPECT_FLOAT_EQ(x_a[i], t * W[i] + (1 - t) * C[i]);    // context -> response
+    EXPECT_FLOAT_EQ(ex.target_r[i], C[i] - eps[i]);
+    EXPECT_FLOAT_EQ(ex.target_a[i], W[i] - C[i]);
+  }
+  // the channel layout: token p holds x_r's R channels, then x_a's
+  EXPECT_FLOAT_EQ(ex.input[2 * R + R], x_a[R]);
+  EXPECT_EQ(concat_channels(x_r, x_a, P, R), ex.input);
+
+  // following the exact velocity from the sampler's start concat(eps, C) reaches concat(C, W)
+  const std::vector<float> target = concat_channels(ex.target_r, ex.target_a, P, R);
+  const VelocityField exact = [&](const std::vector<float>&, double, std::vector<float>& v) {
+    v = target;
+  };
+  const std::vector<float> end =
+      integrate(concat_channels(eps, C, P, R), 0.0, 1.0, 10, Solver::kEuler, exact);
+  const std::vector<float> response = second_half(end, P, R), context = first_half(end, P, R);
+  for (int i = 0; i < P * R; ++i) {
+    EXPECT_NEAR(response[i], W[i], 1e-5);
+    EXPECT_NEAR(context[i], C[i], 1e-5);
+  }
+}
+
+}  // namespace
+}  // namespace umf::flow
