@@ -5,32 +5,22 @@
 #include <cmath>
 #include <string>
 
+#include "umf/generator/nn/ops.h"
 #include "umf/motion/error.h"
 
 namespace umf::flow {
 
 std::vector<float> grid_down(const std::vector<float>& x, int side, int R) {
   assert(side % 2 == 0 && x.size() == static_cast<size_t>(side) * side * R);
-  const int half = side / 2;
-  std::vector<float> out(static_cast<size_t>(half) * half * R, 0.f);
-  for (int row = 0; row < side; ++row)
-    for (int col = 0; col < side; ++col) {
-      const float* in = &x[(static_cast<size_t>(row) * side + col) * R];
-      float* o = &out[(static_cast<size_t>(row / 2) * half + col / 2) * R];
-      for (int c = 0; c < R; ++c) o[c] += 0.25f * in[c];
-    }
+  std::vector<float> out(static_cast<size_t>(side / 2) * (side / 2) * R);
+  nn::avg_pool2x2_forward(out.data(), x.data(), 1, side, R);
   return out;
 }
 
 std::vector<float> grid_up(const std::vector<float>& x, int side, int R) {
   assert(x.size() == static_cast<size_t>(side) * side * R);
-  const int twice = 2 * side;
-  std::vector<float> out(static_cast<size_t>(twice) * twice * R);
-  for (int row = 0; row < twice; ++row)
-    for (int col = 0; col < twice; ++col) {
-      const float* in = &x[(static_cast<size_t>(row / 2) * side + col / 2) * R];
-      std::copy(in, in + R, &out[(static_cast<size_t>(row) * twice + col) * R]);
-    }
+  std::vector<float> out(static_cast<size_t>(2 * side) * (2 * side) * R);
+  nn::upsample_nearest2x_forward(out.data(), x.data(), 1, 2 * side, R);
   return out;
 }
 

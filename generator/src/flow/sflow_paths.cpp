@@ -1,8 +1,10 @@
 // S-Flow's two paths (sflow_paths.h).
 #include "umf/generator/flow/sflow_paths.h"
 
-#include <algorithm>
+#include "umf/generator/nn/ops.h"
+
 #include <cassert>
+#include <utility>
 
 namespace umf::flow {
 
@@ -10,21 +12,19 @@ std::vector<float> concat_channels(const std::vector<float>& a, const std::vecto
                                    int R) {
   assert(a.size() == static_cast<size_t>(P) * R && b.size() == a.size());
   std::vector<float> out(static_cast<size_t>(P) * 2 * R);
-  for (int p = 0; p < P; ++p) {
-    std::copy_n(&a[static_cast<size_t>(p) * R], R, &out[static_cast<size_t>(p) * 2 * R]);
-    std::copy_n(&b[static_cast<size_t>(p) * R], R, &out[static_cast<size_t>(p) * 2 * R + R]);
-  }
+  nn::concat_channels_forward(out.data(), a.data(), b.data(), P, R, R);
   return out;
 }
 
 namespace {
 
+// Both halves of (P, 2R); `which` = 0 for the first.
 std::vector<float> half(const std::vector<float>& x, int P, int R, int which) {
   assert(x.size() == static_cast<size_t>(P) * 2 * R);
-  std::vector<float> out(static_cast<size_t>(P) * R);
-  for (int p = 0; p < P; ++p)
-    std::copy_n(&x[static_cast<size_t>(p) * 2 * R + which * R], R, &out[static_cast<size_t>(p) * R]);
-  return out;
+  std::vector<float> halves[2] = {std::vector<float>(static_cast<size_t>(P) * R),
+                                  std::vector<float>(static_cast<size_t>(P) * R)};
+  nn::split_channels_forward(halves[0].data(), halves[1].data(), x.data(), P, R, R);
+  return std::move(halves[which]);
 }
 
 }  // namespace

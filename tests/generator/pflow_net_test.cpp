@@ -1,0 +1,139 @@
+// P-Flow's denoiser: shapes at every pyramid stage, the condition tokens matter, and the
+// hand-written backward against finite differences (every tensor and the pooled text).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "errors.h"
+#include "umf/generator/flow/pflow_net.h"
+#include "umf/generator/nn/rng.h"
+
+namespace umf::flow {
+namespace {
+
+FlowNetDims tiny_dims() {
+  FlowNetDims d;
+  d.transformer = {16, 2, 32, 0.f};
+  d.layers = 3;
+  d.latent_tokens = 16;
+  d.latent_dim = 4;
+  d.text_width = 8;
+  return d;
+}
+
+struct Fixture {
+  nn::ParamStore store;
+  PFlowNet net;
+  explicit Fixture(const FlowNetDims& d) {
+    net = add_pflow_net(store, "pflow", d);
+    store.allocate(true);
+    nn::Rng rng(1);
+    store.initialise(rng);
+  }
+};
+
+std::vector<float> randoms(size_t n, uint64_t seed) {
+  nn::Rng rng(seed);
+  std::vector<float> v(n);
+  for (float& x : v) x = rng.normal();
+  return v;
+}
+
+TEST(PFlowNetTest, VelocityAtEveryStageAndTheConditionsMatter) {
+  Fixture f(tiny_dims());
+  const int B = 2, R = 4;
+  const std::vector<float> t = {0.1f, 0.7f}, text = randoms(B * 8, 2);
+  const std::vector<int> dataset = {0, 1};
+  for (int side : {1, 2, 4}) {
+    const std::vector<float> x = randoms(B * side * side * R, 3);
+    PFlowActs a;
+    pflow_forward(a, x.data(), t.data(), text.data(), dataset.data(), B, side, f.store, f.net, {});
+    ASSERT_EQ(a.v.size(), size_t(B) * side * side * R);
+    for (float v : a.v) ASSERT_TRUE(std::isfinite(v));
+    // each condition changes the velocity of the sample it belongs to
+    const std::vector<float> base = a.v;
+    const std::vector<float> other_t = {0.5f, 0.7f};
+    pflow_forward(a, x.data(), other_t.data(), text.data(), dataset.data(), B, side, f.store,
+                  f.net, {});
+    EXPECT_NE(a.v[0], base[0]);
+    EXPECT_EQ(a.v.back(), base.back());  // sample 1's time did not change
+    const std::vector<int> swapped = {1, 1};
+    pflow_forward(a, x.data(), t.data(), text.data(), swapped.data(), B, side, f.store, f.net, {});
+    EXPECT_NE(a.v[0], base[0]);
+  }
+}
+
+TEST(PFlowNetTest, ANonSquareTokenCountIsRefused) {
+  FlowNetDims d = tiny_dims();
+  d.latent_tokens = 12;
+  nn::ParamStore store;
+  EXPECT_EQ(test::error_of([&] { add_pflow_net(store, "pflow", d); }),
+            "pflow: 12 latent tokens do not form a square grid");
+}
+
+// L = sum(w * v) for fixed random w, so dL/dv = w.
+double loss_of(Fixture& f, const std::vector<float>& x, const std::vector<float>& t,
+               const std::vector<float>& text, const std::vector<int>& dataset, int side,
+               const std::vector<float>& w) {
+  PFlowActs a;
+  pflow_forward(a, x.data(), t.data(), text.data(), dataset.data(), 2, side, f.store, f.net, {});
+  double loss = 0;
+  for (size_t i = 0; i < w.size(); ++i) loss += double{w[i]} * a.v[i];
+  return loss;
+}
+
+TEST(PFlowNetTest, GradientsMatchFiniteDifferences) {
+  for (int side : {2, 4}) {
+    Fixture f(tiny_dims());
+    const int B = 2, R = 4;
+    const std::vector<float> t = {0.2f, 0.9f};
+    std::vector<float> text = randoms(B * 8, 5);
+    const std::vector<int> dataset = {1, 0};
+    const std::vector<float> x = randoms(B * side * side * R, 6);
+    const std::vector<float> w = randoms(x.size(), 7);
+    PFlowActs a;
+    PFlowScratch s;
+    f.store.zero_grad();
+    pflow_forward(a, x.data(), t.data(), text.data(), dataset.data(), B, side, f.store, f.net, {});
+    std::vector<float> dtext(text.size(), 0.f);
+    pflow_backward(dtext.data(), f.store, s, w.data(), a, f.net);
+
+    nn::Rng pick(9);
+    const double h = 1e-2;
+    for (int i = 0; i < f.store.size(); ++i) {
+      // a random direction in this tensor: the directional derivative against grad . dir
+      const int64_t n = f.store.numel(i);
+      std::vector<float> dir(n), saved(f.store.value(i), f.store.value(i) + n);
+      double analytic = 0, norm = 0;
+      for (float& v : dir) {
+        v = pick.normal();
+        norm += double{v} * v;
+      }
+      for (int64_t j = 0; j < n; ++j) {
+        dir[j] /= static_cast<float>(std::sqrt(norm));  // a unit step: curvature stays small
+        analytic += double{dir[j]} * f.store.grad(i)[j];
+      }
+      for (int64_t j = 0; j < n; ++j) f.store.value(i)[j] = saved[j] + h * dir[j];
+      const double up = loss_of(f, x, t, text, dataset, side, w);
+      for (int64_t j = 0; j < n; ++j) f.store.value(i)[j] = saved[j] - h * dir[j];
+      const double down = loss_of(f, x, t, text, dataset, side, w);
+      std::copy(saved.begin(), saved.end(), f.store.value(i));
+      const double numeric = (up - down) / (2 * h);
+      EXPECT_NEAR(analytic, numeric, 1e-3 + 0.02 * std::abs(numeric))
+          << f.store.name(i) << " side " << side;
+    }
+    for (size_t j = 0; j < text.size(); j += 3) {
+      const float saved = text[j];
+      text[j] = saved + h;
+      const double up = loss_of(f, x, t, text, dataset, side, w);
+      text[j] = saved - h;
+      const double down = loss_of(f, x, t, text, dataset, side, w);
+      text[j] = saved;
+      const double numeric = (up - down) / (2 * h);
+      EXPECT_NEAR(dtext[j], numeric, 2e-3 + 0.03 * std::abs(numeric)) << "text[" << j << "]";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace umf::flow
