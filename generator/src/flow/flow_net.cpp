@@ -1,5 +1,5 @@
-// P-Flow's denoiser, forward and backward (pflow_net.h).
-#include "umf/generator/flow/pflow_net.h"
+// The flows' denoiser, forward and backward (flow_net.h).
+#include "umf/generator/flow/flow_net.h"
 
 #include <algorithm>
 #include <cassert>
@@ -11,7 +11,6 @@
 namespace umf::flow {
 namespace {
 
-constexpr int kCondTokens = 3;      // time, text, dataset
 constexpr float kTimeScale = 1000;  // flow time [0, 1] -> diffusion-style step indices
 
 size_t rows(int B, int T) { return static_cast<size_t>(B) * T; }
@@ -23,36 +22,45 @@ int grid_side(int tokens) {
 
 }  // namespace
 
-PFlowNet add_pflow_net(nn::ParamStore& store, const std::string& prefix, const FlowNetDims& dims) {
-  const int C = dims.transformer.C, P = dims.latent_tokens, R = dims.latent_dim;
+int condition_tokens(const FlowNet& net) { return net.kind == FlowKind::kPrior ? 3 : 2; }
+
+FlowNet add_flow_net(nn::ParamStore& store, const std::string& prefix, const FlowNetDims& dims,
+                     FlowKind kind) {
+  const int C = dims.transformer.C, P = dims.latent_tokens;
   if (grid_side(P) < 0)
     fail(prefix, std::to_string(P) + " latent tokens do not form a square grid");
-  PFlowNet n;
+  FlowNet n;
   n.dims = dims;
+  n.kind = kind;
+  n.channels = kind == FlowKind::kPrior ? dims.latent_dim : 2 * dims.latent_dim;
+  const int K = n.channels, Q = condition_tokens(n);
   n.time_in = nn::add_linear(store, prefix + ".time_in", C, C);
   n.time_out = nn::add_linear(store, prefix + ".time_out", C, C);
   n.text_proj = nn::add_linear(store, prefix + ".text_proj", dims.text_width, C);
-  n.dataset_embedding = store.add(prefix + ".dataset_embedding", {2, C}, nn::Init::normal(1.f),
-                                  false);
-  n.latent_in = nn::add_linear(store, prefix + ".latent_in", R, C);
+  if (kind == FlowKind::kPrior)
+    n.dataset_embedding =
+        store.add(prefix + ".dataset_embedding", {2, C}, nn::Init::normal(1.f), false);
+  n.latent_in = nn::add_linear(store, prefix + ".latent_in", K, C);
   n.grid_pos = store.add(prefix + ".grid_pos", {P, C}, nn::Init::normal(0.02f), false);
-  n.cond_pos = store.add(prefix + ".cond_pos", {kCondTokens, C}, nn::Init::normal(0.02f), false);
+  n.cond_pos = store.add(prefix + ".cond_pos", {Q, C}, nn::Init::normal(0.02f), false);
   n.backbone = nn::add_skip_encoder(store, prefix + ".backbone", dims.transformer, dims.layers);
-  n.latent_out = nn::add_linear(store, prefix + ".latent_out", C, R);
+  n.latent_out = nn::add_linear(store, prefix + ".latent_out", C, K);
   return n;
 }
 
-void pflow_forward(PFlowActs& a, const float* x, const float* t, const float* text,
-                   const int* dataset, int B, int side, const nn::ParamStore& store,
-                   const PFlowNet& net, nn::RunMode mode, nn::FlopCounter* flops) {
+void flow_net_forward(FlowActs& a, const float* x, const float* t, const float* text,
+                      const int* dataset, int B, int side, const nn::ParamStore& store,
+                      const FlowNet& net, nn::RunMode mode, nn::FlopCounter* flops) {
   const FlowNetDims& d = net.dims;
-  const int C = d.transformer.C, R = d.latent_dim, E = d.text_width;
+  const int C = d.transformer.C, K = net.channels, E = d.text_width, Q = condition_tokens(net);
   const int full_side = grid_side(d.latent_tokens);
   assert(side >= 1 && full_side % side == 0);
-  const int Pk = side * side, S = kCondTokens + Pk;
+  assert((net.kind == FlowKind::kPrior) == (dataset != nullptr));
+  const int Pk = side * side, S = Q + Pk;
   a.B = B;
   a.side = side;
   a.Pk = Pk;
+  a.Q = Q;
 
   // time token: Linear_t2(SiLU(Linear_t1(sinusoid(1000 t))))
   a.t_scaled.resize(B);
@@ -69,21 +77,22 @@ void pflow_forward(PFlowActs& a, const float* x, const float* t, const float* te
   // text and dataset tokens
   a.text_in.assign(text, text + rows(B, E));
   nn::linear_apply(text_token.data(), text, store, net.text_proj, B, flops);
-  a.dataset.assign(dataset, dataset + B);
-  const float* table = store.value(net.dataset_embedding);
-  a.cond.resize(rows(B, kCondTokens) * C);
+  a.dataset.clear();
+  if (dataset) a.dataset.assign(dataset, dataset + B);
+  a.cond.resize(rows(B, Q) * C);
   for (int b = 0; b < B; ++b) {
-    assert(dataset[b] == 0 || dataset[b] == 1);
-    float* row = &a.cond[rows(b, kCondTokens) * C];
+    float* row = &a.cond[rows(b, Q) * C];
     std::copy_n(&time_token[rows(b, 1) * C], C, row);
     std::copy_n(&text_token[rows(b, 1) * C], C, row + C);
-    std::copy_n(table + static_cast<size_t>(dataset[b]) * C, C, row + 2 * C);
+    if (!dataset) continue;
+    assert(dataset[b] == 0 || dataset[b] == 1);
+    std::copy_n(store.value(net.dataset_embedding) + static_cast<size_t>(dataset[b]) * C, C,
+                row + 2 * C);
   }
-  nn::pos_embedding_forward(a.cond.data(), a.cond.data(), store.value(net.cond_pos), B,
-                            kCondTokens, C);
+  nn::pos_embedding_forward(a.cond.data(), a.cond.data(), store.value(net.cond_pos), B, Q, C);
 
   // latent tokens: Linear_in(x) + the grid embedding pooled to this stage's side
-  a.x_in.assign(x, x + rows(B, Pk) * R);
+  a.x_in.assign(x, x + rows(B, Pk) * K);
   a.lat.resize(rows(B, Pk) * C);
   nn::linear_apply(a.lat.data(), x, store, net.latent_in, B * Pk, flops);
   a.grid_pos_k.assign(store.value(net.grid_pos), store.value(net.grid_pos) + rows(full_side, full_side) * C);
@@ -96,22 +105,22 @@ void pflow_forward(PFlowActs& a, const float* x, const float* t, const float* te
 
   // backbone over [cond; lat]
   a.seq.resize(rows(B, S) * C);
-  nn::concat_tokens_forward(a.seq.data(), a.cond.data(), a.lat.data(), B, kCondTokens, Pk, C);
+  nn::concat_tokens_forward(a.seq.data(), a.cond.data(), a.lat.data(), B, Q, Pk, C);
   a.lengths.assign(B, S);
   nn::skip_encoder_forward(a.backbone, a.seq.data(), a.lengths.data(), store, net.backbone, B, S,
                            mode, flops);
   a.lat_out.resize(rows(B, Pk) * C);
-  std::vector<float> cond_out(rows(B, kCondTokens) * C);
+  std::vector<float> cond_out(rows(B, Q) * C);
   nn::split_tokens_forward(cond_out.data(), a.lat_out.data(), a.backbone.out.data(), B,
-                           kCondTokens, Pk, C);
-  a.v.resize(rows(B, Pk) * R);
+                           Q, Pk, C);
+  a.v.resize(rows(B, Pk) * K);
   nn::linear_apply(a.v.data(), a.lat_out.data(), store, net.latent_out, B * Pk, flops);
 }
 
-void pflow_backward(float* dtext, nn::ParamStore& store, PFlowScratch& s, const float* dv,
-                    const PFlowActs& a, const PFlowNet& net) {
+void flow_net_backward(float* dtext, nn::ParamStore& store, FlowScratch& s, const float* dv,
+                       const FlowActs& a, const FlowNet& net) {
   const FlowNetDims& d = net.dims;
-  const int B = a.B, Pk = a.Pk, C = d.transformer.C, S = kCondTokens + Pk;
+  const int B = a.B, Pk = a.Pk, C = d.transformer.C, Q = a.Q, S = Q + Pk;
   const int full_side = grid_side(d.latent_tokens);
 
   // v = Linear_out(h[:, 3:])
@@ -119,13 +128,13 @@ void pflow_backward(float* dtext, nn::ParamStore& store, PFlowScratch& s, const 
   nn::linear_apply_backward(s.dlat_out.data(), store, net.latent_out, dv, a.lat_out.data(),
                             B * Pk);
   s.dh.assign(rows(B, S) * C, 0.f);
-  nn::split_tokens_backward(s.dh.data(), nullptr, s.dlat_out.data(), B, kCondTokens, Pk, C);
+  nn::split_tokens_backward(s.dh.data(), nullptr, s.dlat_out.data(), B, Q, Pk, C);
   s.dseq.assign(rows(B, S) * C, 0.f);
   nn::skip_encoder_backward(s.dseq.data(), store, s.transformer, s.dh.data(), a.backbone,
                             a.seq.data(), a.lengths.data(), net.backbone, B, S);
-  s.dcond.assign(rows(B, kCondTokens) * C, 0.f);
+  s.dcond.assign(rows(B, Q) * C, 0.f);
   s.dlat.assign(rows(B, Pk) * C, 0.f);
-  nn::concat_tokens_backward(s.dcond.data(), s.dlat.data(), s.dseq.data(), B, kCondTokens, Pk, C);
+  nn::concat_tokens_backward(s.dcond.data(), s.dlat.data(), s.dseq.data(), B, Q, Pk, C);
 
   // lat = Linear_in(x) + Down^m(grid_pos): the pooled embedding's gradient back to full side
   s.dgrid.assign(rows(a.side, a.side) * C, 0.f);
@@ -139,17 +148,17 @@ void pflow_backward(float* dtext, nn::ParamStore& store, PFlowScratch& s, const 
   for (size_t i = 0; i < s.dgrid.size(); ++i) dgrid_pos[i] += s.dgrid[i];
   nn::linear_apply_backward(nullptr, store, net.latent_in, s.dlat.data(), a.x_in.data(), B * Pk);
 
-  // cond = [time; text; dataset] + cond_pos
-  nn::pos_embedding_backward(nullptr, store.grad(net.cond_pos), s.dcond.data(), B, kCondTokens, C);
+  // cond = [time; text (; dataset)] + cond_pos
+  nn::pos_embedding_backward(nullptr, store.grad(net.cond_pos), s.dcond.data(), B, Q, C);
   s.dtime.resize(rows(B, C));
   std::vector<float> dtext_token(rows(B, C));
-  float* dtable = store.grad(net.dataset_embedding);
   for (int b = 0; b < B; ++b) {
-    const float* row = &s.dcond[rows(b, kCondTokens) * C];
+    const float* row = &s.dcond[rows(b, Q) * C];
     std::copy_n(row, C, &s.dtime[rows(b, 1) * C]);
     std::copy_n(row + C, C, &dtext_token[rows(b, 1) * C]);
-    float* dt = dtable + static_cast<size_t>(a.dataset[b]) * C;
-    for (int c = 0; c < C; ++c) dt[c] += row[2 * C + c];
+    if (a.dataset.empty()) continue;
+    float* dtable = store.grad(net.dataset_embedding) + static_cast<size_t>(a.dataset[b]) * C;
+    for (int c = 0; c < C; ++c) dtable[c] += row[2 * C + c];
   }
   nn::linear_apply_backward(dtext, store, net.text_proj, dtext_token.data(), a.text_in.data(), B);
 

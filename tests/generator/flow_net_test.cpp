@@ -1,11 +1,12 @@
-// P-Flow's denoiser: shapes at every pyramid stage, the condition tokens matter, and the
-// hand-written backward against finite differences (every tensor and the pooled text).
+// The flows' denoiser (P-Flow and S-Flow): shapes at every pyramid stage, the condition tokens
+// matter, and the hand-written backward against finite differences (every tensor and the pooled
+// text).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "errors.h"
-#include "umf/generator/flow/pflow_net.h"
+#include "umf/generator/flow/flow_net.h"
 #include "umf/generator/nn/rng.h"
 
 namespace umf::flow {
@@ -23,9 +24,9 @@ FlowNetDims tiny_dims() {
 
 struct Fixture {
   nn::ParamStore store;
-  PFlowNet net;
-  explicit Fixture(const FlowNetDims& d) {
-    net = add_pflow_net(store, "pflow", d);
+  FlowNet net;
+  Fixture(const FlowNetDims& d, FlowKind kind) {
+    net = add_flow_net(store, kind == FlowKind::kPrior ? "pflow" : "sflow", d, kind);
     store.allocate(true);
     nn::Rng rng(1);
     store.initialise(rng);
@@ -39,35 +40,53 @@ std::vector<float> randoms(size_t n, uint64_t seed) {
   return v;
 }
 
-TEST(PFlowNetTest, VelocityAtEveryStageAndTheConditionsMatter) {
-  Fixture f(tiny_dims());
+TEST(FlowNetTest, VelocityAtEveryStageAndTheConditionsMatter) {
+  Fixture f(tiny_dims(), FlowKind::kPrior);
   const int B = 2, R = 4;
   const std::vector<float> t = {0.1f, 0.7f}, text = randoms(B * 8, 2);
   const std::vector<int> dataset = {0, 1};
   for (int side : {1, 2, 4}) {
     const std::vector<float> x = randoms(B * side * side * R, 3);
-    PFlowActs a;
-    pflow_forward(a, x.data(), t.data(), text.data(), dataset.data(), B, side, f.store, f.net, {});
+    FlowActs a;
+    flow_net_forward(a, x.data(), t.data(), text.data(), dataset.data(), B, side, f.store, f.net, {});
     ASSERT_EQ(a.v.size(), size_t(B) * side * side * R);
     for (float v : a.v) ASSERT_TRUE(std::isfinite(v));
     // each condition changes the velocity of the sample it belongs to
     const std::vector<float> base = a.v;
     const std::vector<float> other_t = {0.5f, 0.7f};
-    pflow_forward(a, x.data(), other_t.data(), text.data(), dataset.data(), B, side, f.store,
+    flow_net_forward(a, x.data(), other_t.data(), text.data(), dataset.data(), B, side, f.store,
                   f.net, {});
     EXPECT_NE(a.v[0], base[0]);
     EXPECT_EQ(a.v.back(), base.back());  // sample 1's time did not change
     const std::vector<int> swapped = {1, 1};
-    pflow_forward(a, x.data(), t.data(), text.data(), swapped.data(), B, side, f.store, f.net, {});
+    flow_net_forward(a, x.data(), t.data(), text.data(), swapped.data(), B, side, f.store, f.net, {});
     EXPECT_NE(a.v[0], base[0]);
   }
 }
 
-TEST(PFlowNetTest, ANonSquareTokenCountIsRefused) {
+TEST(FlowNetTest, TheResponseFlowTakesBothHalvesAndNoDatasetToken) {
+  Fixture f(tiny_dims(), FlowKind::kResponse);
+  EXPECT_EQ(f.net.dataset_embedding, -1);
+  EXPECT_EQ(f.net.channels, 2 * 4);
+  EXPECT_EQ(condition_tokens(f.net), 2);
+  const int B = 2;
+  const std::vector<float> t = {0.1f, 0.7f}, x = randoms(B * 16 * 8, 3);
+  std::vector<float> text = randoms(B * 8, 2);
+  FlowActs a;
+  flow_net_forward(a, x.data(), t.data(), text.data(), nullptr, B, 4, f.store, f.net, {});
+  ASSERT_EQ(a.v.size(), size_t(B) * 16 * 8);
+  const std::vector<float> base = a.v;
+  text[0] += 1.f;  // sample 0's text
+  flow_net_forward(a, x.data(), t.data(), text.data(), nullptr, B, 4, f.store, f.net, {});
+  EXPECT_NE(a.v[0], base[0]);
+  EXPECT_EQ(a.v.back(), base.back());
+}
+
+TEST(FlowNetTest, ANonSquareTokenCountIsRefused) {
   FlowNetDims d = tiny_dims();
   d.latent_tokens = 12;
   nn::ParamStore store;
-  EXPECT_EQ(test::error_of([&] { add_pflow_net(store, "pflow", d); }),
+  EXPECT_EQ(test::error_of([&] { add_flow_net(store, "pflow", d, FlowKind::kPrior); }),
             "pflow: 12 latent tokens do not form a square grid");
 }
 
@@ -75,28 +94,36 @@ TEST(PFlowNetTest, ANonSquareTokenCountIsRefused) {
 double loss_of(Fixture& f, const std::vector<float>& x, const std::vector<float>& t,
                const std::vector<float>& text, const std::vector<int>& dataset, int side,
                const std::vector<float>& w) {
-  PFlowActs a;
-  pflow_forward(a, x.data(), t.data(), text.data(), dataset.data(), 2, side, f.store, f.net, {});
+  FlowActs a;
+  flow_net_forward(a, x.data(), t.data(), text.data(), dataset.empty() ? nullptr : dataset.data(),
+                   2, side, f.store, f.net, {});
   double loss = 0;
   for (size_t i = 0; i < w.size(); ++i) loss += double{w[i]} * a.v[i];
   return loss;
 }
 
-TEST(PFlowNetTest, GradientsMatchFiniteDifferences) {
-  for (int side : {2, 4}) {
-    Fixture f(tiny_dims());
-    const int B = 2, R = 4;
+TEST(FlowNetTest, GradientsMatchFiniteDifferences) {
+  struct Case {
+    FlowKind kind;
+    int side;
+  };
+  for (const Case c : {Case{FlowKind::kPrior, 2}, Case{FlowKind::kPrior, 4},
+                       Case{FlowKind::kResponse, 4}}) {
+    Fixture f(tiny_dims(), c.kind);
+    const int B = 2, side = c.side, K = f.net.channels;
     const std::vector<float> t = {0.2f, 0.9f};
     std::vector<float> text = randoms(B * 8, 5);
-    const std::vector<int> dataset = {1, 0};
-    const std::vector<float> x = randoms(B * side * side * R, 6);
+    const std::vector<int> dataset =
+        c.kind == FlowKind::kPrior ? std::vector<int>{1, 0} : std::vector<int>{};
+    const std::vector<float> x = randoms(B * side * side * K, 6);
     const std::vector<float> w = randoms(x.size(), 7);
-    PFlowActs a;
-    PFlowScratch s;
+    FlowActs a;
+    FlowScratch s;
     f.store.zero_grad();
-    pflow_forward(a, x.data(), t.data(), text.data(), dataset.data(), B, side, f.store, f.net, {});
+    flow_net_forward(a, x.data(), t.data(), text.data(),
+                     dataset.empty() ? nullptr : dataset.data(), B, side, f.store, f.net, {});
     std::vector<float> dtext(text.size(), 0.f);
-    pflow_backward(dtext.data(), f.store, s, w.data(), a, f.net);
+    flow_net_backward(dtext.data(), f.store, s, w.data(), a, f.net);
 
     nn::Rng pick(9);
     const double h = 1e-2;
