@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "errors.h"
+#include "gradcheck.h"
 #include "umf/generator/flow/flow_net.h"
 #include "umf/generator/nn/rng.h"
 
@@ -125,40 +126,14 @@ TEST(FlowNetTest, GradientsMatchFiniteDifferences) {
     std::vector<float> dtext(text.size(), 0.f);
     flow_net_backward(dtext.data(), f.store, s, w.data(), a, f.net);
 
-    nn::Rng pick(9);
-    const double h = 1e-2;
-    for (int i = 0; i < f.store.size(); ++i) {
-      // a random direction in this tensor: the directional derivative against grad . dir
-      const int64_t n = f.store.numel(i);
-      std::vector<float> dir(n), saved(f.store.value(i), f.store.value(i) + n);
-      double analytic = 0, norm = 0;
-      for (float& v : dir) {
-        v = pick.normal();
-        norm += double{v} * v;
-      }
-      for (int64_t j = 0; j < n; ++j) {
-        dir[j] /= static_cast<float>(std::sqrt(norm));  // a unit step: curvature stays small
-        analytic += double{dir[j]} * f.store.grad(i)[j];
-      }
-      for (int64_t j = 0; j < n; ++j) f.store.value(i)[j] = saved[j] + h * dir[j];
-      const double up = loss_of(f, x, t, text, dataset, side, w);
-      for (int64_t j = 0; j < n; ++j) f.store.value(i)[j] = saved[j] - h * dir[j];
-      const double down = loss_of(f, x, t, text, dataset, side, w);
-      std::copy(saved.begin(), saved.end(), f.store.value(i));
-      const double numeric = (up - down) / (2 * h);
-      EXPECT_NEAR(analytic, numeric, 1e-3 + 0.02 * std::abs(numeric))
+    const auto loss = [&] { return loss_of(f, x, t, text, dataset, side, w); };
+    for (int i = 0; i < f.store.size(); ++i)
+      EXPECT_LE(test::grad_check_direction(f.store.value(i), f.store.grad(i), f.store.numel(i),
+                                           loss, i),
+                1.0)
           << f.store.name(i) << " side " << side;
-    }
-    for (size_t j = 0; j < text.size(); j += 3) {
-      const float saved = text[j];
-      text[j] = saved + h;
-      const double up = loss_of(f, x, t, text, dataset, side, w);
-      text[j] = saved - h;
-      const double down = loss_of(f, x, t, text, dataset, side, w);
-      text[j] = saved;
-      const double numeric = (up - down) / (2 * h);
-      EXPECT_NEAR(dtext[j], numeric, 2e-3 + 0.03 * std::abs(numeric)) << "text[" << j << "]";
-    }
+    EXPECT_LE(test::grad_check_norm(text.data(), dtext.data(), text.size(), loss), 5e-3)
+        << "pooled text, side " << side;
   }
 }
 

@@ -22,8 +22,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <ostream>
+#include <vector>
 
 namespace umf::test {
 
@@ -112,6 +114,40 @@ inline double grad_check_norm(float* x, const float* analytic, size_t n,
     norm2 += numeric * numeric;
   }
   return std::sqrt(diff2) / std::max(std::sqrt(norm2), 1e-12);
+}
+
+// The gradient along one random unit direction d of the whole buffer: |analytic . d - D_d| where
+// D_d = (L(x + h d) - L(x - h d)) / 2h, against the tolerance abs_tol + rel_tol |D_d|; returns
+// the error divided by that tolerance (<= 1 passes). Two loss evaluations per buffer instead of
+// four per element: for whole networks, where grad_check_norm would take minutes. A wrong
+// gradient in any element shows up unless it happens to be orthogonal to d.
+inline double grad_check_direction(float* x, const float* analytic, size_t n,
+                                   const std::function<double()>& loss, uint64_t seed,
+                                   double h = 1e-2, double abs_tol = 1e-3, double rel_tol = 2e-2) {
+  std::vector<double> dir(n);
+  uint64_t state = seed * 0x9E3779B97F4A7C15ull + 1;
+  double norm2 = 0.0;
+  for (double& v : dir) {  // uniform in [-1, 1), splitmix64
+    state += 0x9E3779B97F4A7C15ull;
+    uint64_t z = state;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    v = static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-52 - 1.0;
+    norm2 += v * v;
+  }
+  const std::vector<float> saved(x, x + n);
+  double along = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    dir[i] /= std::sqrt(norm2);
+    along += dir[i] * analytic[i];
+  }
+  const auto shifted = [&](double step) {
+    for (size_t i = 0; i < n; ++i) x[i] = static_cast<float>(saved[i] + step * dir[i]);
+    return loss();
+  };
+  const double numeric = (shifted(h) - shifted(-h)) / (2 * h);
+  std::copy(saved.begin(), saved.end(), x);
+  return std::fabs(along - numeric) / (abs_tol + rel_tol * std::fabs(numeric));
 }
 
 }  // namespace umf::test
