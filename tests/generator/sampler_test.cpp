@@ -1,0 +1,119 @@
+// "1 + N" sampling with random weights: the step split, N = 1 uses no S-Flow, the number of
+// network passes, determinism for a seed, and guidance at w = 1 ignoring the null text.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "umf/generator/flow/sampler.h"
+
+namespace umf::flow {
+namespace {
+
+constexpr int P = 16, R = 4, E = 8;
+
+struct TinyModel {
+  nn::ParamStore store;
+  FlowNet prior, response;
+  ContextAdapter adapter;
+  FlowNets nets;
+  TinyModel() {
+    FlowNetDims d;
+    d.transformer = {16, 2, 32, 0.f};
+    d.layers = 3;
+    d.latent_tokens = P;
+    d.latent_dim = R;
+    d.text_width = E;
+    prior = add_flow_net(store, "pflow", d, FlowKind::kPrior);
+    response = add_flow_net(store, "sflow", d, FlowKind::kResponse);
+    ContextAdapterDims a;
+    a.transformer = d.transformer;
+    a.latent_tokens = P;
+    a.latent_dim = R;
+    adapter = add_context_adapter(store, "sflow.context", a);
+    store.allocate(false);
+    nn::Rng rng(3);
+    store.initialise(rng);
+    nets = {&store, &prior, &response, &adapter, pyramid_schedule(4, 2)};
+  }
+};
+
+TextCondition texts(uint64_t seed) {
+  nn::Rng rng(seed);
+  TextCondition t;
+  for (auto* v : {&t.prior, &t.prior_null, &t.response, &t.response_null}) {
+    v->resize(E);
+    for (float& x : *v) x = rng.normal();
+  }
+  return t;
+}
+
+TEST(SamplerTest, StageStepsFavourTheLowResolution) {
+  EXPECT_EQ(stage_steps(50, 2), (std::vector<int>{33, 17}));
+  EXPECT_EQ(stage_steps(50, 1), (std::vector<int>{50}));
+  const std::vector<int> three = stage_steps(10, 3);
+  EXPECT_EQ(three[0] + three[1] + three[2], 10);
+  EXPECT_GE(three[0], three[1]);
+  EXPECT_GE(three[1], three[2]);
+  EXPECT_EQ(stage_steps(2, 2), (std::vector<int>{1, 1}));
+}
+
+TEST(SamplerTest, OnePersonUsesNoSFlowAndEachFurtherPersonOnePass) {
+  TinyModel m;
+  const TextCondition text = texts(1);
+  SamplerBudget budget;
+  budget.prior_steps = 6;
+  budget.response_steps = 3;
+  SamplerCounts one;
+  nn::Rng rng(5);
+  const auto single = sample_people(m.nets, text, 1, budget, rng, &one);
+  ASSERT_EQ(single.size(), 1u);
+  EXPECT_EQ(single[0].size(), size_t(P) * R);
+  EXPECT_EQ(one.prior_evaluations, 6);  // Euler: one per step
+  EXPECT_EQ(one.response_evaluations, 0);
+  EXPECT_EQ(one.adapter_evaluations, 0);
+
+  SamplerCounts four;
+  budget.solver = Solver::kRk4;
+  const auto group = sample_people(m.nets, text, 4, budget, rng, &four);
+  ASSERT_EQ(group.size(), 4u);
+  EXPECT_EQ(four.prior_evaluations, 4 * 6);  // RK4: four per step
+  EXPECT_EQ(four.response_evaluations, 3 * 4 * 3);
+  EXPECT_EQ(four.adapter_evaluations, 3);
+  for (const auto& z : group)
+    for (float v : z) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_NE(group[1], group[2]);
+}
+
+TEST(SamplerTest, DeterministicForASeed) {
+  TinyModel m;
+  const TextCondition text = texts(2);
+  SamplerBudget budget;
+  budget.prior_steps = 4;
+  budget.response_steps = 2;
+  nn::Rng a(9), b(9), c(10);
+  const auto first = sample_people(m.nets, text, 3, budget, a);
+  EXPECT_EQ(sample_people(m.nets, text, 3, budget, b), first);
+  EXPECT_NE(sample_people(m.nets, text, 3, budget, c), first);
+}
+
+TEST(SamplerTest, GuidanceOfOneIsTheConditionalVelocity) {
+  TinyModel m;
+  SamplerBudget budget;
+  budget.prior_steps = 4;
+  budget.response_steps = 2;
+  budget.cfg = 1.f;
+  const TextCondition text = texts(3);
+  TextCondition other_null = text;
+  other_null.prior_null = texts(4).prior_null;
+  other_null.response_null = texts(4).response_null;
+  nn::Rng a(1), b(1);
+  EXPECT_EQ(sample_people(m.nets, text, 2, budget, a),
+            sample_people(m.nets, other_null, 2, budget, b));
+  budget.cfg = 3.f;
+  nn::Rng c(1), d(1);
+  EXPECT_NE(sample_people(m.nets, text, 2, budget, c),
+            sample_people(m.nets, other_null, 2, budget, d));
+}
+
+}  // namespace
+}  // namespace umf::flow
