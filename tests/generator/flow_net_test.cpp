@@ -116,15 +116,15 @@ TEST(FlowNetTest, GradientsMatchFiniteDifferences) {
     std::vector<float> text = randoms(B * 8, 5);
     const std::vector<int> dataset =
         c.kind == FlowKind::kPrior ? std::vector<int>{1, 0} : std::vector<int>{};
-    const std::vector<float> x = randoms(B * side * side * K, 6);
+    std::vector<float> x = randoms(B * side * side * K, 6);
     const std::vector<float> w = randoms(x.size(), 7);
     FlowActs a;
     FlowScratch s;
     f.store.zero_grad();
     flow_net_forward(a, x.data(), t.data(), text.data(),
                      dataset.empty() ? nullptr : dataset.data(), B, side, f.store, f.net, {});
-    std::vector<float> dtext(text.size(), 0.f);
-    flow_net_backward(dtext.data(), f.store, s, w.data(), a, f.net);
+    std::vector<float> dtext(text.size(), 0.f), dx(x.size(), 0.f);
+    flow_net_backward(dtext.data(), dx.data(), f.store, s, w.data(), a, f.net);
 
     const auto loss = [&] { return loss_of(f, x, t, text, dataset, side, w); };
     for (int i = 0; i < f.store.size(); ++i)
@@ -134,6 +134,8 @@ TEST(FlowNetTest, GradientsMatchFiniteDifferences) {
           << f.store.name(i) << " side " << side;
     EXPECT_LE(test::grad_check_norm(text.data(), dtext.data(), text.size(), loss), 5e-3)
         << "pooled text, side " << side;
+    EXPECT_LE(test::grad_check_direction(x.data(), dx.data(), x.size(), loss, 77), 1.0)
+        << "input state, side " << side;
   }
 }
 

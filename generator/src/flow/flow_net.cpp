@@ -15,19 +15,19 @@ constexpr float kTimeScale = 1000;  // flow time [0, 1] -> diffusion-style step 
 
 size_t rows(int B, int T) { return static_cast<size_t>(B) * T; }
 
-int grid_side(int tokens) {
+}  // namespace
+
+int latent_grid_side(int tokens) {
   const int side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(tokens))));
   return side * side == tokens ? side : -1;
 }
-
-}  // namespace
 
 int condition_tokens(const FlowNet& net) { return net.kind == FlowKind::kPrior ? 3 : 2; }
 
 FlowNet add_flow_net(nn::ParamStore& store, const std::string& prefix, const FlowNetDims& dims,
                      FlowKind kind) {
   const int C = dims.transformer.C, P = dims.latent_tokens;
-  if (grid_side(P) < 0)
+  if (latent_grid_side(P) < 0)
     fail(prefix, std::to_string(P) + " latent tokens do not form a square grid");
   FlowNet n;
   n.dims = dims;
@@ -53,7 +53,7 @@ void flow_net_forward(FlowActs& a, const float* x, const float* t, const float* 
                       const FlowNet& net, nn::RunMode mode, nn::FlopCounter* flops) {
   const FlowNetDims& d = net.dims;
   const int C = d.transformer.C, K = net.channels, E = d.text_width, Q = condition_tokens(net);
-  const int full_side = grid_side(d.latent_tokens);
+  const int full_side = latent_grid_side(d.latent_tokens);
   assert(side >= 1 && full_side % side == 0);
   assert((net.kind == FlowKind::kPrior) == (dataset != nullptr));
   const int Pk = side * side, S = Q + Pk;
@@ -117,11 +117,11 @@ void flow_net_forward(FlowActs& a, const float* x, const float* t, const float* 
   nn::linear_apply(a.v.data(), a.lat_out.data(), store, net.latent_out, B * Pk, flops);
 }
 
-void flow_net_backward(float* dtext, nn::ParamStore& store, FlowScratch& s, const float* dv,
-                       const FlowActs& a, const FlowNet& net) {
+void flow_net_backward(float* dtext, float* dx, nn::ParamStore& store, FlowScratch& s,
+                       const float* dv, const FlowActs& a, const FlowNet& net) {
   const FlowNetDims& d = net.dims;
   const int B = a.B, Pk = a.Pk, C = d.transformer.C, Q = a.Q, S = Q + Pk;
-  const int full_side = grid_side(d.latent_tokens);
+  const int full_side = latent_grid_side(d.latent_tokens);
 
   // v = Linear_out(h[:, 3:])
   s.dlat_out.assign(rows(B, Pk) * C, 0.f);
@@ -146,7 +146,7 @@ void flow_net_backward(float* dtext, nn::ParamStore& store, FlowScratch& s, cons
   }
   float* dgrid_pos = store.grad(net.grid_pos);
   for (size_t i = 0; i < s.dgrid.size(); ++i) dgrid_pos[i] += s.dgrid[i];
-  nn::linear_apply_backward(nullptr, store, net.latent_in, s.dlat.data(), a.x_in.data(), B * Pk);
+  nn::linear_apply_backward(dx, store, net.latent_in, s.dlat.data(), a.x_in.data(), B * Pk);
 
   // cond = [time; text (; dataset)] + cond_pos
   nn::pos_embedding_backward(nullptr, store.grad(net.cond_pos), s.dcond.data(), B, Q, C);

@@ -58,6 +58,7 @@ struct FlowNet {
 FlowNet add_flow_net(nn::ParamStore& store, const std::string& prefix, const FlowNetDims& dims,
                      FlowKind kind);
 int condition_tokens(const FlowNet& net);  // Q
+int latent_grid_side(int tokens);            // sqrt(tokens), or -1 when not a square
 
 struct FlowActs {
   int B = 0, side = 0, Pk = 0, Q = 0;
@@ -89,9 +90,10 @@ void flow_net_forward(FlowActs& acts, const float* x, const float* t, const floa
                    const int* dataset, int B, int side, const nn::ParamStore& store,
                       const FlowNet& net, nn::RunMode mode, nn::FlopCounter* flops = nullptr);
 
-// dv: (B, Pk, K). Parameter gradients are added into the store; dtext (B, E), when not null,
-// receives (adds) the gradient w.r.t. the pooled text for the text head's backward.
-void flow_net_backward(float* dtext, nn::ParamStore& store, FlowScratch& scratch, const float* dv,
-                    const FlowActs& acts, const FlowNet& net);
+// dv: (B, Pk, K). Parameter gradients are added into the store; dtext (B, E) and dx (B, Pk, K),
+// when not null, receive (add) the gradients w.r.t. the pooled text (for the text head's
+// backward) and the input state (for S-Flow's Context Adapter, whose output is part of it).
+void flow_net_backward(float* dtext, float* dx, nn::ParamStore& store, FlowScratch& scratch,
+                       const float* dv, const FlowActs& acts, const FlowNet& net);
 
 }  // namespace umf::flow

@@ -1,0 +1,137 @@
+// The flows' training losses: gradients (through the Context Adapter's every use in S-Flow)
+// against finite differences, and a few optimiser steps lowering each loss on a fixed batch.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "gradcheck.h"
+#include "umf/generator/flow/flow_train.h"
+#include "umf/generator/nn/optim.h"
+
+namespace umf::flow {
+namespace {
+
+constexpr int P = 16, R = 4, E = 8, B = 4, M = 3;
+
+struct TinyModel {
+  nn::ParamStore store;
+  FlowNet prior, response;
+  ContextAdapter adapter;
+  PyramidSchedule schedule = pyramid_schedule(4, 2);
+  TinyModel() {
+    FlowNetDims d;
+    d.transformer = {16, 2, 32, 0.f};
+    d.layers = 3;
+    d.latent_tokens = P;
+    d.latent_dim = R;
+    d.text_width = E;
+    prior = add_flow_net(store, "pflow", d, FlowKind::kPrior);
+    response = add_flow_net(store, "sflow", d, FlowKind::kResponse);
+    ContextAdapterDims a;
+    a.transformer = d.transformer;
+    a.latent_tokens = P;
+    a.latent_dim = R;
+    adapter = add_context_adapter(store, "sflow.context", a);
+    store.allocate(true);
+    nn::Rng rng(3);
+    store.initialise(rng);
+  }
+};
+
+std::vector<float> randoms(size_t n, uint64_t seed) {
+  nn::Rng rng(seed);
+  std::vector<float> v(n);
+  for (float& x : v) x = rng.normal();
+  return v;
+}
+
+struct Batch {
+  std::vector<float> z = randoms(size_t(B) * P * R, 1);
+  std::vector<float> previous = randoms(size_t(B) * M * P * R, 2);
+  std::vector<float> text = randoms(size_t(B) * E, 3);
+  std::vector<int> dataset = {0, 1, 1, 0};
+  std::vector<int> persons = {1, 3, 2, 1};
+};
+
+double prior_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+  nn::Rng rng(seed);
+  return prior_loss_and_grad(m.store, m.prior, m.schedule, b.z.data(), b.text.data(),
+                             b.dataset.data(), B, rng, dtext, {});
+}
+
+double response_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+  nn::Rng rng(seed);
+  return response_loss_and_grad(m.store, m.response, m.adapter, b.z.data(), b.previous.data(),
+                                b.persons.data(), B, M, b.text.data(), 0.5f, rng, dtext, {})
+      .total;
+}
+
+void check_gradients(TinyModel& m, Batch& b,
+                     double (*loss_fn)(TinyModel&, Batch&, uint64_t, std::vector<float>&),
+                     const char* which) {
+  std::vector<float> dtext, unused;
+  m.store.zero_grad();
+  loss_fn(m, b, 11, dtext);
+  const std::vector<float> grads(m.store.grads(), m.store.grads() + m.store.buffer_numel());
+  const auto loss = [&] { return loss_fn(m, b, 11, unused); };
+  int checked = 0;
+  for (int i = 0; i < m.store.size(); ++i) {
+    const float* g = grads.data() + m.store.offset(i);
+    double norm = 0;
+    for (int64_t j = 0; j < m.store.numel(i); ++j) norm += std::abs(g[j]);
+    if (norm == 0) continue;  // the other flow's tensors
+    EXPECT_LE(test::grad_check_direction(m.store.value(i), g, m.store.numel(i), loss, i), 1.0)
+        << which << ": " << m.store.name(i);
+    ++checked;
+  }
+  EXPECT_GT(checked, 20) << which;
+  EXPECT_LE(test::grad_check_direction(b.text.data(), dtext.data(), b.text.size(), loss, 77), 1.0)
+      << which << ": pooled text";
+}
+
+TEST(FlowTrainTest, PriorGradientsMatchFiniteDifferences) {
+  TinyModel m;
+  Batch b;
+  check_gradients(m, b, prior_loss, "P-Flow");
+}
+
+TEST(FlowTrainTest, ResponseGradientsReachTheContextAdapter) {
+  TinyModel m;
+  Batch b;
+  check_gradients(m, b, response_loss, "S-Flow");
+  // the adapter's tensors have gradients
+  std::vector<float> dtext;
+  m.store.zero_grad();
+  response_loss(m, b, 11, dtext);
+  double adapter_grad = 0;
+  for (int i = 0; i < m.store.size(); ++i)
+    if (m.store.name(i).rfind("sflow.context.", 0) == 0)
+      for (int64_t j = 0; j < m.store.numel(i); ++j) adapter_grad += std::abs(m.store.grad(i)[j]);
+  EXPECT_GT(adapter_grad, 0.0);
+}
+
+TEST(FlowTrainTest, StepsLowerBothLossesOnAFixedBatch) {
+  TinyModel m;
+  Batch b;
+  nn::AdamW adam(m.store);
+  std::vector<float> dtext;
+  const double prior_before = prior_loss(m, b, 99, dtext);
+  const double response_before = response_loss(m, b, 99, dtext);
+  for (int step = 0; step < 150; ++step) {
+    m.store.zero_grad();
+    prior_loss(m, b, step, dtext);
+    response_loss(m, b, 1000 + step, dtext);
+    nn::clip_grad_norm(m.store, 1.0);
+    adam.step(m.store, 2e-3f);
+  }
+  m.store.zero_grad();
+  const double prior_after = prior_loss(m, b, 99, dtext);
+  const double response_after = response_loss(m, b, 99, dtext);
+  EXPECT_LT(prior_after, 0.7 * prior_before);
+  EXPECT_LT(response_after, 0.7 * response_before);
+  std::printf("P-Flow loss %.3f -> %.3f, S-Flow %.3f -> %.3f\n", prior_before, prior_after,
+              response_before, response_after);
+}
+
+}  // namespace
+}  // namespace umf::flow
