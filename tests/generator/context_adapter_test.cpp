@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "flow_fixtures.h"
 #include "gradcheck.h"
 #include "umf/generator/flow/context_adapter.h"
 #include "umf/generator/nn/rng.h"
@@ -35,12 +36,7 @@ struct Fixture {
   }
 };
 
-std::vector<float> randoms(size_t n, uint64_t seed) {
-  nn::Rng rng(seed);
-  std::vector<float> v(n);
-  for (float& x : v) x = rng.normal();
-  return v;
-}
+using test::randoms;
 
 TEST(ContextAdapterTest, OneToFifteenPersonsAndPaddedSlotsIgnored) {
   Fixture f;

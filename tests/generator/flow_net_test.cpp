@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "errors.h"
+#include "flow_fixtures.h"
 #include "gradcheck.h"
 #include "umf/generator/flow/flow_net.h"
 #include "umf/generator/nn/rng.h"
@@ -13,15 +14,7 @@
 namespace umf::flow {
 namespace {
 
-FlowNetDims tiny_dims() {
-  FlowNetDims d;
-  d.transformer = {16, 2, 32, 0.f};
-  d.layers = 3;
-  d.latent_tokens = 16;
-  d.latent_dim = 4;
-  d.text_width = 8;
-  return d;
-}
+FlowNetDims tiny_dims() { return test::tiny_flow_dims(); }
 
 struct Fixture {
   nn::ParamStore store;
@@ -34,12 +27,7 @@ struct Fixture {
   }
 };
 
-std::vector<float> randoms(size_t n, uint64_t seed) {
-  nn::Rng rng(seed);
-  std::vector<float> v(n);
-  for (float& x : v) x = rng.normal();
-  return v;
-}
+using test::randoms;
 
 TEST(FlowNetTest, VelocityAtEveryStageAndTheConditionsMatter) {
   Fixture f(tiny_dims(), FlowKind::kPrior);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "flow_fixtures.h"
 #include "gradcheck.h"
 #include "umf/generator/flow/flow_train.h"
 #include "umf/generator/nn/optim.h"
@@ -13,37 +14,11 @@ namespace {
 
 constexpr int P = 16, R = 4, E = 8, B = 4, M = 3;
 
-struct TinyModel {
-  nn::ParamStore store;
-  FlowNet prior, response;
-  ContextAdapter adapter;
-  PyramidSchedule schedule = pyramid_schedule(4, 2);
-  TinyModel() {
-    FlowNetDims d;
-    d.transformer = {16, 2, 32, 0.f};
-    d.layers = 3;
-    d.latent_tokens = P;
-    d.latent_dim = R;
-    d.text_width = E;
-    prior = add_flow_net(store, "pflow", d, FlowKind::kPrior);
-    response = add_flow_net(store, "sflow", d, FlowKind::kResponse);
-    ContextAdapterDims a;
-    a.transformer = d.transformer;
-    a.latent_tokens = P;
-    a.latent_dim = R;
-    adapter = add_context_adapter(store, "sflow.context", a);
-    store.allocate(true);
-    nn::Rng rng(3);
-    store.initialise(rng);
-  }
+struct TinyModel : test::TinyFlowModel {
+  TinyModel() : TinyFlowModel(true, R, E) {}
 };
 
-std::vector<float> randoms(size_t n, uint64_t seed) {
-  nn::Rng rng(seed);
-  std::vector<float> v(n);
-  for (float& x : v) x = rng.normal();
-  return v;
-}
+using test::randoms;
 
 struct Batch {
   std::vector<float> z = randoms(size_t(B) * P * R, 1);

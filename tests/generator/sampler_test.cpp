@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "flow_fixtures.h"
 #include "umf/generator/flow/sampler.h"
 
 namespace umf::flow {
@@ -11,29 +12,10 @@ namespace {
 
 constexpr int P = 16, R = 4, E = 8;
 
-struct TinyModel {
-  nn::ParamStore store;
-  FlowNet prior, response;
-  ContextAdapter adapter;
+struct TinyModel : test::TinyFlowModel {
   FlowNets nets;
-  TinyModel() {
-    FlowNetDims d;
-    d.transformer = {16, 2, 32, 0.f};
-    d.layers = 3;
-    d.latent_tokens = P;
-    d.latent_dim = R;
-    d.text_width = E;
-    prior = add_flow_net(store, "pflow", d, FlowKind::kPrior);
-    response = add_flow_net(store, "sflow", d, FlowKind::kResponse);
-    ContextAdapterDims a;
-    a.transformer = d.transformer;
-    a.latent_tokens = P;
-    a.latent_dim = R;
-    adapter = add_context_adapter(store, "sflow.context", a);
-    store.allocate(false);
-    nn::Rng rng(3);
-    store.initialise(rng);
-    nets = {&store, &prior, &response, &adapter, pyramid_schedule(4, 2)};
+  TinyModel() : TinyFlowModel(false, R, E) {
+    nets = {&store, &prior, &response, &adapter, schedule};
   }
 };
 
