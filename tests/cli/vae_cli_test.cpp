@@ -91,5 +91,26 @@ TEST(VaeCliTest, BadInputIsAOneLineError) {
   EXPECT_FALSE(fs::exists(dir / "r.npz"));
 }
 
+// The bundled umf-small model is the default: a real clip (the HumanML3D fixture, 20 fps) comes
+// back at its own rate and length, with the error printed and the model named in meta.json.
+TEST(VaeCliTest, RoundTripUsesTheBundledModelByDefault) {
+  UMF_REQUIRE_SHARED_DATA();
+  const fs::path dir = test::scratch_dir();
+  const std::string clip = (dir / "h3d.npz").string(), rec = (dir / "rec.npz").string();
+  RunResult r = run_umf("import humanml3d " +
+                            (test::shared_data_dir() / "humanml3d/000000_new_joints.npy").string() +
+                            " --out " + clip,
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_umf("vae roundtrip " + clip + " --out " + rec, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("reconstruction error"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("umf-small (width 128, 3 layers"), std::string::npos) << r.out;
+  const Scene in = scene_read(clip), out = scene_read(rec);
+  EXPECT_EQ(out.num_frames(), in.num_frames());
+  EXPECT_DOUBLE_EQ(out.people[0].fps, in.people[0].fps);
+  EXPECT_NE(out.extra_meta.dump().find("umf-small/vae.safetensors"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace umf
