@@ -5,8 +5,6 @@
 // on a batch of 2 x 300 tokens. FLOPs are the matrix-product FLOPs the engine counts
 // (FlopCounter); a backward costs twice its forward, so training FLOPs = 3 x forward FLOPs.
 #include <Eigen/Core>
-#include <algorithm>
-#include <chrono>
 #include <omp.h>
 #include <vector>
 
@@ -15,20 +13,6 @@
 
 namespace umf::bench {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-template <typename Fn>
-double median_seconds_of(int repeats, Fn&& fn) {
-  std::vector<double> times;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = Clock::now();
-    fn();
-    times.push_back(std::chrono::duration<double>(Clock::now() - start).count());
-  }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
-}
 
 nlohmann::json bench_engine(const BenchOptions& options, std::ostream& log) {
   if (options.threads > 0) omp_set_num_threads(options.threads);
@@ -57,11 +41,11 @@ nlohmann::json bench_engine(const BenchOptions& options, std::ostream& log) {
   nn::FlopCounter counter;
   nn::skip_encoder_forward(acts, x.data(), lengths, store, net, B, T, {}, &counter);  // warm-up
   const double forward_flops = counter.flops;
-  const double forward_s = median_seconds_of(options.repeats, [&] {
+  const double forward_s = median_seconds(options.repeats, [&] {
     nn::skip_encoder_forward(acts, x.data(), lengths, store, net, B, T, {});
   });
   nn::Rng dropout_rng(2);
-  const double train_s = median_seconds_of(options.repeats, [&] {
+  const double train_s = median_seconds(options.repeats, [&] {
     nn::skip_encoder_forward(acts, x.data(), lengths, store, net, B, T, {true, &dropout_rng});
     store.zero_grad();
     std::fill(dx.begin(), dx.end(), 0.f);
@@ -93,7 +77,7 @@ double gemm_peak_gflops(int repeats) {
   const Matrix a = Matrix::Random(n, n), b = Matrix::Random(n, n);
   Matrix c(n, n);
   c.noalias() = a * b;  // warm-up
-  const double seconds = median_seconds_of(repeats * 4, [&] { c.noalias() = a * b; });
+  const double seconds = median_seconds(repeats * 4, [&] { c.noalias() = a * b; });
   return 2.0 * n * n * n / seconds / 1e9;
 }
 

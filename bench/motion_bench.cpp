@@ -1,8 +1,6 @@
 // Benchmarks of the motion core: BVH import, InterGen features, scene file I/O.
 // Each times its work `repeats` times on the real CMU clip (assimp-testmodels) and reports the
 // median wall time and a throughput.
-#include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <unistd.h>
 
@@ -16,19 +14,6 @@ namespace umf::bench {
 namespace {
 
 const std::filesystem::path kCmuClip = "/usr/share/assimp/models/BVH/01_01.bvh";
-
-// Median wall time of `repeats` runs of fn, in seconds.
-template <typename Fn>
-double median_seconds(int repeats, Fn&& fn) {
-  std::vector<double> times;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    fn();
-    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
-}
 
 std::filesystem::path input_clip(const BenchOptions& options) {
   const std::filesystem::path clip = options.data_dir.empty() ? kCmuClip : std::filesystem::path(options.data_dir);

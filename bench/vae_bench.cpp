@@ -5,7 +5,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <vector>
 
 #include "umf/bench/bench.h"
@@ -14,7 +13,6 @@
 namespace umf::bench {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 constexpr int kFrames = 300;
 
 struct VaeFigures {
@@ -38,15 +36,8 @@ VaeFigures time_vae(const std::string& name, int repeats) {
     vae::vae_decode(acts, acts.z.data(), &T, model.store, model.vae, 1, T, {}, counter);
   };
   run(&flops);  // warm-up, and the FLOP count
-  std::vector<double> times;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = Clock::now();
-    run(nullptr);
-    times.push_back(std::chrono::duration<double>(Clock::now() - start).count());
-  }
-  std::sort(times.begin(), times.end());
+  const double seconds = median_seconds(repeats, [&] { run(nullptr); });
   VaeFigures f;
-  const double seconds = times[times.size() / 2];
   f.ms = seconds * 1e3;
   f.gflop = flops.flops / 1e9;
   f.gflops = f.gflop / seconds;

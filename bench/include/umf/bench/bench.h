@@ -2,6 +2,8 @@
 // of figures (the CLI prints it as its last line).
 #pragma once
 
+#include <algorithm>
+#include <chrono>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -21,6 +23,20 @@ struct Benchmark {
   std::string description;
   std::function<nlohmann::json(const BenchOptions&, std::ostream& log)> run;
 };
+
+// Median wall time of `repeats` (>= 1) runs of fn, in seconds.
+template <typename Fn>
+double median_seconds(int repeats, Fn&& fn) {
+  std::vector<double> times;
+  for (int i = 0; i < repeats; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    fn();
+    times.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  std::sort(times.begin(), times.end());
+  return times[times.size() / 2];
+}
 
 // The engine benchmark (engine_bench.cpp).
 const Benchmark& engine_benchmark();
