@@ -20,9 +20,7 @@ using flow::PyramidSchedule;
 
 inline std::vector<float> randoms(size_t n, uint64_t seed) {
   nn::Rng rng(seed);
-  std::vector<float> v(n);
-  for (float& x : v) x = rng.normal();
-  return v;
+  return nn::normals(n, rng);
 }
 
 // Width 16, 2 heads, ff 32, 3 layers, no dropout; P = 16 tokens of R dims, text width E.

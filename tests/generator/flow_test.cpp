@@ -79,7 +79,7 @@ TEST(SFlowPathsTest, BothPathsInputsAndTargets) {
   const double t = 0.25;
   const SFlowExample ex = sflow_example(W, C, eps, P, R, t);
   ASSERT_EQ(ex.input.size(), size_t(P) * 2 * R);
-  const std::vector<float> x_r = first_half(ex.input, P, R), x_a = second_half(ex.input, P, R);
+  const auto [x_r, x_a] = split_channels(ex.input, P, R);
   for (int i = 0; i < P * R; ++i) {
     EXPECT_FLOAT_EQ(x_r[i], t * C[i] + (1 - t) * eps[i]);  // noise -> context
     EXPECT_FLOAT_EQ(x_a[i], t * W[i] + (1 - t) * C[i]);    // context -> response
@@ -97,7 +97,7 @@ TEST(SFlowPathsTest, BothPathsInputsAndTargets) {
   };
   const std::vector<float> end =
       integrate(concat_channels(eps, C, P, R), 0.0, 1.0, 10, Solver::kEuler, exact);
-  const std::vector<float> response = second_half(end, P, R), context = first_half(end, P, R);
+  const auto [context, response] = split_channels(end, P, R);
   for (int i = 0; i < P * R; ++i) {
     EXPECT_NEAR(response[i], W[i], 1e-5);
     EXPECT_NEAR(context[i], C[i], 1e-5);

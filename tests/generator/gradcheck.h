@@ -27,6 +27,8 @@
 #include <ostream>
 #include <vector>
 
+#include "umf/generator/nn/rng.h"
+
 namespace umf::test {
 
 struct GradCheckOptions {
@@ -124,15 +126,11 @@ inline double grad_check_norm(float* x, const float* analytic, size_t n,
 inline double grad_check_direction(float* x, const float* analytic, size_t n,
                                    const std::function<double()>& loss, uint64_t seed,
                                    double h = 1e-2, double abs_tol = 1e-3, double rel_tol = 2e-2) {
+  nn::Rng rng(seed);
   std::vector<double> dir(n);
-  uint64_t state = seed * 0x9E3779B97F4A7C15ull + 1;
   double norm2 = 0.0;
-  for (double& v : dir) {  // uniform in [-1, 1), splitmix64
-    state += 0x9E3779B97F4A7C15ull;
-    uint64_t z = state;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    v = static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-52 - 1.0;
+  for (double& v : dir) {
+    v = rng.normal();
     norm2 += v * v;
   }
   const std::vector<float> saved(x, x + n);

@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 
+#include "umf/generator/flow/pyramid.h"
 #include "umf/generator/nn/ops.h"
 #include "umf/motion/error.h"
 
@@ -63,10 +64,10 @@ void flow_net_forward(FlowActs& a, const float* x, const float* t, const float* 
   a.Q = Q;
 
   // time token: Linear_t2(SiLU(Linear_t1(sinusoid(1000 t))))
-  a.t_scaled.resize(B);
-  for (int b = 0; b < B; ++b) a.t_scaled[b] = kTimeScale * t[b];
+  std::vector<float> t_scaled(B);
+  for (int b = 0; b < B; ++b) t_scaled[b] = kTimeScale * t[b];
   a.t_sin.resize(rows(B, C));
-  nn::timestep_embedding_forward(a.t_sin.data(), a.t_scaled.data(), B, C);
+  nn::timestep_embedding_forward(a.t_sin.data(), t_scaled.data(), B, C);
   a.t_hidden.resize(rows(B, C));
   nn::linear_apply(a.t_hidden.data(), a.t_sin.data(), store, net.time_in, B, flops);
   a.t_act.resize(rows(B, C));
@@ -95,12 +96,9 @@ void flow_net_forward(FlowActs& a, const float* x, const float* t, const float* 
   a.x_in.assign(x, x + rows(B, Pk) * K);
   a.lat.resize(rows(B, Pk) * C);
   nn::linear_apply(a.lat.data(), x, store, net.latent_in, B * Pk, flops);
-  a.grid_pos_k.assign(store.value(net.grid_pos), store.value(net.grid_pos) + rows(full_side, full_side) * C);
-  for (int s = full_side; s > side; s /= 2) {
-    std::vector<float> pooled(rows(s / 2, s / 2) * C);
-    nn::avg_pool2x2_forward(pooled.data(), a.grid_pos_k.data(), 1, s, C);
-    a.grid_pos_k = std::move(pooled);
-  }
+  const float* grid_pos = store.value(net.grid_pos);
+  a.grid_pos_k =
+      grid_down_to({grid_pos, grid_pos + rows(full_side, full_side) * C}, full_side, side, C);
   nn::pos_embedding_forward(a.lat.data(), a.lat.data(), a.grid_pos_k.data(), B, Pk, C);
 
   // backbone over [cond; lat]
@@ -123,7 +121,7 @@ void flow_net_backward(float* dtext, float* dx, nn::ParamStore& store, FlowScrat
   const int B = a.B, Pk = a.Pk, C = d.transformer.C, Q = a.Q, S = Q + Pk;
   const int full_side = latent_grid_side(d.latent_tokens);
 
-  // v = Linear_out(h[:, 3:])
+  // v = Linear_out(h[:, Q:])
   s.dlat_out.assign(rows(B, Pk) * C, 0.f);
   nn::linear_apply_backward(s.dlat_out.data(), store, net.latent_out, dv, a.lat_out.data(),
                             B * Pk);

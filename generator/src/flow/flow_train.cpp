@@ -11,12 +11,6 @@ namespace {
 
 size_t rows(int B, int T) { return static_cast<size_t>(B) * T; }
 
-std::vector<float> normal_noise(size_t n, nn::Rng& rng) {
-  std::vector<float> v(n);
-  for (float& x : v) x = rng.normal();
-  return v;
-}
-
 }  // namespace
 
 double prior_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
@@ -34,7 +28,7 @@ double prior_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
     stage[b] = static_cast<int>(rng.below(static_cast<uint64_t>(K)));
     const double t_prime = rng.uniform();
     const int side = schedule.side(stage[b]);
-    const std::vector<float> noise = normal_noise(rows(side * side, R), rng);
+    const std::vector<float> noise = nn::normals(rows(side * side, R), rng);
     const std::vector<float> clean(z + rows(b, P) * R, z + rows(b + 1, P) * R);
     examples[b] = pyramid_example(clean, noise, schedule, R, stage[b], t_prime);
     elements += examples[b].x.size();
@@ -90,7 +84,7 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
   std::vector<float> input, target_r, target_a, t(B);
   for (int b = 0; b < B; ++b) {
     t[b] = rng.uniform();
-    const std::vector<float> eps = normal_noise(per, rng);
+    const std::vector<float> eps = nn::normals(per, rng);
     const std::vector<float> w(W + b * per, W + (b + 1) * per);
     const std::vector<float> c(&context.context[b * per], &context.context[(b + 1) * per]);
     const SFlowExample ex = sflow_example(w, c, eps, P, R, t[b]);
@@ -102,7 +96,7 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
   FlowActs acts;
   flow_net_forward(acts, input.data(), t.data(), text, nullptr, B, side, store, net, mode);
   const int N = B * P;  // token rows
-  const std::vector<float> v_r = first_half(acts.v, N, R), v_a = second_half(acts.v, N, R);
+  const auto [v_r, v_a] = split_channels(acts.v, N, R);
 
   ResponseLoss loss;
   std::vector<float> dv_r(n), dv_a(n);
@@ -122,7 +116,7 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
   flow_net_backward(dtext.data(), dinput.data(), store, scratch, dv.data(), acts, net);
 
   // C enters x_r = t C + (1 - t) eps, x_a = t W + (1 - t) C, target_a = W - C, target_r = C - eps
-  const std::vector<float> dx_r = first_half(dinput, N, R), dx_a = second_half(dinput, N, R);
+  const auto [dx_r, dx_a] = split_channels(dinput, N, R);
   std::vector<float> dcontext(n);
   for (int b = 0; b < B; ++b)
     for (size_t i = b * per; i < (b + 1) * per; ++i)

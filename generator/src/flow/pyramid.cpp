@@ -24,6 +24,12 @@ std::vector<float> grid_up(const std::vector<float>& x, int side, int R) {
   return out;
 }
 
+std::vector<float> grid_down_to(std::vector<float> x, int side, int to_side, int R) {
+  assert(to_side >= 1 && side % to_side == 0);
+  for (; side > to_side; side /= 2) x = grid_down(x, side, R);
+  return x;
+}
+
 PyramidSchedule pyramid_schedule(int full_side, int stages) {
   if (stages < 1) fail("pyramid", "needs at least one stage, got " + std::to_string(stages));
   if (stages > 1 && (full_side % (1 << (stages - 1)) != 0))
@@ -41,9 +47,7 @@ PyramidSchedule pyramid_schedule(int full_side, int stages) {
 
 std::vector<float> down_to_stage(const std::vector<float>& z, const PyramidSchedule& s, int R,
                                  int k) {
-  std::vector<float> x = z;
-  for (int side = s.full_side; side > s.side(k); side /= 2) x = grid_down(x, side, R);
-  return x;
+  return grid_down_to(z, s.full_side, s.side(k), R);
 }
 
 StageExample pyramid_example(const std::vector<float>& z, const std::vector<float>& noise,

@@ -10,12 +10,6 @@
 namespace umf::flow {
 namespace {
 
-std::vector<float> normal_noise(size_t n, nn::Rng& rng) {
-  std::vector<float> v(n);
-  for (float& x : v) x = rng.normal();
-  return v;
-}
-
 // The guided velocity of one network at state x (Pk, K) and time t: a batch of [text, null]
 // (just [text] when w = 1).
 struct GuidedField {
@@ -77,7 +71,7 @@ std::vector<float> sample_prior(const FlowNets& nets, const TextCondition& text,
   SamplerCounts local;
   SamplerCounts& c = counts ? *counts : local;
   const std::vector<int> steps = stage_steps(budget.prior_steps, K);
-  std::vector<float> x = normal_noise(static_cast<size_t>(s.side(0)) * s.side(0) * R, rng);
+  std::vector<float> x = nn::normals(static_cast<size_t>(s.side(0)) * s.side(0) * R, rng);
   for (int k = 0; k < K; ++k) {
     if (k > 0) x = pyramid_jump(x, s, R, k, rng);
     GuidedField field{*nets.store, *nets.prior, text.prior, text.prior_null, &dataset, s.side(k),
@@ -106,7 +100,7 @@ std::vector<float> sample_response(const FlowNets& nets, const TextCondition& te
   ContextAdapterActs adapter;
   context_adapter_forward(adapter, z.data(), &M, 1, M, *nets.store, *nets.adapter, {}, flops);
   ++c.adapter_evaluations;
-  const std::vector<float> eps = normal_noise(static_cast<size_t>(P) * R, rng);
+  const std::vector<float> eps = nn::normals(static_cast<size_t>(P) * R, rng);
   GuidedField field{*nets.store, *nets.response, text.response, text.response_null, nullptr,
                     nets.schedule.full_side, budget.cfg, &c.response_evaluations, flops, {}};
   const std::vector<float> end =
@@ -114,7 +108,7 @@ std::vector<float> sample_response(const FlowNets& nets, const TextCondition& te
                 budget.solver, [&](const std::vector<float>& x, double t, std::vector<float>& v) {
                   field(x, t, v);
                 });
-  return second_half(end, P, R);  // x_a: the response
+  return split_channels(end, P, R).second;  // x_a: the response
 }
 
 std::vector<std::vector<float>> sample_people(const FlowNets& nets, const TextCondition& text,

@@ -4,7 +4,6 @@
 #include "umf/generator/nn/ops.h"
 
 #include <cassert>
-#include <utility>
 
 namespace umf::flow {
 
@@ -16,22 +15,12 @@ std::vector<float> concat_channels(const std::vector<float>& a, const std::vecto
   return out;
 }
 
-namespace {
-
-// Both halves of (P, 2R); `which` = 0 for the first.
-std::vector<float> half(const std::vector<float>& x, int P, int R, int which) {
+ChannelHalves split_channels(const std::vector<float>& x, int P, int R) {
   assert(x.size() == static_cast<size_t>(P) * 2 * R);
-  std::vector<float> halves[2] = {std::vector<float>(static_cast<size_t>(P) * R),
-                                  std::vector<float>(static_cast<size_t>(P) * R)};
-  nn::split_channels_forward(halves[0].data(), halves[1].data(), x.data(), P, R, R);
-  return std::move(halves[which]);
-}
-
-}  // namespace
-
-std::vector<float> first_half(const std::vector<float>& x, int P, int R) { return half(x, P, R, 0); }
-std::vector<float> second_half(const std::vector<float>& x, int P, int R) {
-  return half(x, P, R, 1);
+  ChannelHalves h{std::vector<float>(static_cast<size_t>(P) * R),
+                  std::vector<float>(static_cast<size_t>(P) * R)};
+  nn::split_channels_forward(h.first.data(), h.second.data(), x.data(), P, R, R);
+  return h;
 }
 
 SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>& C,

@@ -62,7 +62,6 @@ int latent_grid_side(int tokens);            // sqrt(tokens), or -1 when not a s
 
 struct FlowActs {
   int B = 0, side = 0, Pk = 0, Q = 0;
-  std::vector<float> t_scaled;            // (B) 1000 t
   std::vector<float> t_sin;               // (B, C)
   std::vector<float> t_hidden, t_act;     // (B, C) Linear_t1, SiLU
   std::vector<float> cond;                // (B, Q, C) time, text (, dataset) tokens

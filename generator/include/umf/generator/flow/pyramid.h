@@ -27,6 +27,8 @@ namespace umf::flow {
 std::vector<float> grid_down(const std::vector<float>& x, int side, int R);
 // Up: (side^2, R) -> ((2 side)^2, R), every token copied into its block.
 std::vector<float> grid_up(const std::vector<float>& x, int side, int R);
+// Down repeated from `side` to `to_side` (side / 2^m, m >= 0): (side^2, R) -> (to_side^2, R).
+std::vector<float> grid_down_to(std::vector<float> x, int side, int to_side, int R);
 
 // Stage times of a K-stage pyramid: start[k] = k / K (so that every stage spans a similar part of
 // the flow), end[k - 1] = 2 start[k] / (1 + start[k]), end[K - 1] = 1.

@@ -23,7 +23,9 @@ SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>
 // concat(a, b) per token: (P, R) x 2 -> (P, 2R); and the two halves back.
 std::vector<float> concat_channels(const std::vector<float>& a, const std::vector<float>& b, int P,
                                    int R);
-std::vector<float> first_half(const std::vector<float>& x, int P, int R);   // (P, 2R) -> (P, R)
-std::vector<float> second_half(const std::vector<float>& x, int P, int R);  // (P, 2R) -> (P, R)
+struct ChannelHalves {
+  std::vector<float> first, second;  // (P, R) each: x_r and x_a of an S-Flow state
+};
+ChannelHalves split_channels(const std::vector<float>& x, int P, int R);  // (P, 2R)
 
 }  // namespace umf::flow

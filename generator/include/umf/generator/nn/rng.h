@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace umf::nn {
 
@@ -75,5 +76,12 @@ class Rng {
   bool has_spare_normal_ = false;
   float spare_normal_ = 0.f;
 };
+
+// n standard normals drawn from rng (noise buffers of the flows and their tests).
+inline std::vector<float> normals(size_t n, Rng& rng) {
+  std::vector<float> v(n);
+  for (float& x : v) x = rng.normal();
+  return v;
+}
 
 }  // namespace umf::nn
