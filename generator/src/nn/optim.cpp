@@ -281,7 +281,11 @@ void save_training_state(const std::filesystem::path& path, const ParamStore& st
 
 std::map<std::string, std::string> load_training_state(const std::filesystem::path& path,
                                                        ParamStore& store, AdamW& optim, Ema* ema) {
-  const SafetensorsFile file = safetensors_read(path);
+  return load_training_state(safetensors_read(path), store, optim, ema);
+}
+
+std::map<std::string, std::string> load_training_state(const SafetensorsFile& file,
+                                                       ParamStore& store, AdamW& optim, Ema* ema) {
   const std::string& source = file.source;
 
   // the scalar states first: nothing changes unless all of it is sound

@@ -321,10 +321,11 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
   VaeModel model = make_vae_model(config, std::move(stats), true);
   VaeTrainer trainer(model);
   if (resumed) {
-    const auto metadata = nn::load_training_state(checkpoint, model.store, trainer.optimiser(),
-                                                  nullptr);
+    const auto metadata =
+        nn::load_training_state(*resumed, model.store, trainer.optimiser(), nullptr);
     first_epoch = std::stoi(metadata.at("epoch"));
     trim_log(log, first_epoch);
+    resumed.reset();  // the file's bytes are not needed while training
   } else {
     write_file_atomic(o.out / "config.json", vae_config_json(config).dump(2) + "\n");
     write_file_atomic(log, "");

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "umf/generator/nn/params.h"
+#include "umf/generator/nn/safetensors.h"
 
 namespace umf::nn {
 
@@ -148,6 +149,9 @@ void save_training_state(const std::filesystem::path& path, const ParamStore& st
 // ignored when it is not), and nothing else. Everything is checked before anything is changed.
 // Returns the file's metadata.
 std::map<std::string, std::string> load_training_state(const std::filesystem::path& path,
+                                                       ParamStore& store, AdamW& optim, Ema* ema);
+// The same from a file already read (a caller that looked at its metadata first).
+std::map<std::string, std::string> load_training_state(const SafetensorsFile& file,
                                                        ParamStore& store, AdamW& optim, Ema* ema);
 
 }  // namespace umf::nn
