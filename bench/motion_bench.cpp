@@ -82,6 +82,7 @@ const std::vector<Benchmark>& benchmarks() {
       sim_benchmark(),
       bridge_benchmark(),
       vae_benchmark(),
+      generate_benchmark(),
   };
   return all;
 }

@@ -40,6 +40,7 @@ void register_all(Registry& registry) {
   register_serve(registry);
   register_subscribe(registry);
   register_vae(registry);
+  register_flow(registry);
 }
 
 void register_help(Registry& registry) {

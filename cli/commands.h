@@ -52,5 +52,6 @@ void register_score(Registry& registry);
 void register_serve(Registry& registry);
 void register_subscribe(Registry& registry);
 void register_vae(Registry& registry);
+void register_flow(Registry& registry);  // after register_vae (it adds to `train`)
 
 }  // namespace umf::cli

@@ -15,7 +15,7 @@ constexpr int P = 16, R = 4, E = 8;
 struct TinyModel : test::TinyFlowModel {
   FlowNets nets;
   TinyModel() : TinyFlowModel(false, R, E) {
-    nets = {&store, &prior, &response, &adapter, schedule};
+    nets = {&store, &store, &prior, &response, &adapter, schedule};
   }
 };
 

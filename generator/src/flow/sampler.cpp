@@ -74,7 +74,7 @@ std::vector<float> sample_prior(const FlowNets& nets, const TextCondition& text,
   std::vector<float> x = nn::normals(static_cast<size_t>(s.side(0)) * s.side(0) * R, rng);
   for (int k = 0; k < K; ++k) {
     if (k > 0) x = pyramid_jump(x, s, R, k, rng);
-    GuidedField field{*nets.store, *nets.prior, text.prior, text.prior_null, &dataset, s.side(k),
+    GuidedField field{*nets.prior_store, *nets.prior, text.prior, text.prior_null, &dataset, s.side(k),
                       budget.cfg, &c.prior_evaluations, flops, {}};
     // the network's velocity is d/dt' of the stage's path; it sees the global time t
     const double t0 = s.start[k], span = s.end[k] - s.start[k];
@@ -98,10 +98,10 @@ std::vector<float> sample_response(const FlowNets& nets, const TextCondition& te
   std::vector<float> z;
   for (const std::vector<float>& person : previous) z.insert(z.end(), person.begin(), person.end());
   ContextAdapterActs adapter;
-  context_adapter_forward(adapter, z.data(), &M, 1, M, *nets.store, *nets.adapter, {}, flops);
+  context_adapter_forward(adapter, z.data(), &M, 1, M, *nets.response_store, *nets.adapter, {}, flops);
   ++c.adapter_evaluations;
   const std::vector<float> eps = nn::normals(static_cast<size_t>(P) * R, rng);
-  GuidedField field{*nets.store, *nets.response, text.response, text.response_null, nullptr,
+  GuidedField field{*nets.response_store, *nets.response, text.response, text.response_null, nullptr,
                     nets.schedule.full_side, budget.cfg, &c.response_evaluations, flops, {}};
   const std::vector<float> end =
       integrate(concat_channels(eps, adapter.context, P, R), 0.0, 1.0, budget.response_steps,

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include "umf/generator/json_reader.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
 
@@ -12,54 +13,8 @@ namespace {
 
 using nlohmann::json;
 
-// Strict object access: every key of `keys` must be there (unless optional) and nothing else.
-class Reader {
- public:
-  Reader(const json& object, std::string where, std::set<std::string> keys)
-      : object_(object), where_(std::move(where)) {
-    if (!object.is_object()) fail(where_, "expected a JSON object");
-    for (const auto& [key, value] : object.items())
-      if (!keys.count(key)) fail(where_, "unknown key '" + key + "'");
-  }
-  const json& at(const std::string& key) const {
-    if (!object_.contains(key)) fail(where_, "missing key '" + key + "'");
-    return object_.at(key);
-  }
-  int integer(const std::string& key, int lo, int hi) const {
-    const json& v = at(key);
-    if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi)
-      fail(where_, "key '" + key + "': expected an integer in [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "]");
-    return v.get<int>();
-  }
-  uint64_t unsigned64(const std::string& key) const {
-    const json& v = at(key);
-    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<int64_t>() >= 0))
-      fail(where_, "key '" + key + "': expected an integer >= 0");
-    return v.get<uint64_t>();
-  }
-  float number(const std::string& key, double lo, double hi) const {
-    const json& v = at(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < lo ||
-        v.get<double>() > hi)
-      fail(where_, "key '" + key + "': expected a number in [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "]");
-    return v.get<float>();
-  }
-  bool boolean(const std::string& key) const {
-    const json& v = at(key);
-    if (!v.is_boolean()) fail(where_, "key '" + key + "': expected true or false");
-    return v.get<bool>();
-  }
-  const std::string& where() const { return where_; }
-
- private:
-  const json& object_;
-  std::string where_;
-};
-
 VaeLossWeights loss_from_json(const json& j, const std::string& where) {
-  const Reader r(j, where + ": loss",
+  const JsonReader r(j, where + ": loss",
                  {"kl", "position", "trajectory", "velocity", "bone_length", "foot_contact"});
   VaeLossWeights w;
   w.kl = r.number("kl", 0, 1e6);
@@ -72,7 +27,7 @@ VaeLossWeights loss_from_json(const json& j, const std::string& where) {
 }
 
 VaeTrainConfig train_from_json(const json& j, const std::string& where) {
-  const Reader r(j, where + ": train",
+  const JsonReader r(j, where + ": train",
                  {"batch", "lr", "weight_decay", "epochs", "grad_clip", "warmup_steps",
                   "crop_frames", "noise_warmup_steps", "seed"});
   VaeTrainConfig t;
@@ -107,15 +62,11 @@ void check_vae_config(const VaeConfig& c, const std::string& where) {
 }
 
 VaeConfig vae_config_from_json(const json& j, const std::string& where) {
-  const Reader r(j, where,
+  const JsonReader r(j, where,
                  {"name", "fps", "max_frames", "width", "layers", "heads", "ff", "dropout",
                   "latent_tokens", "latent_dim", "latent_adapter", "loss", "train"});
   VaeConfig c;
-  if (j.contains("name")) {
-    if (!j["name"].is_string() || j["name"].get<std::string>().empty())
-      fail(where, "key 'name': expected a non-empty string");
-    c.name = j["name"].get<std::string>();
-  }
+  if (r.has("name")) c.name = r.text("name");
   c.fps = r.number("fps", 1e-3, 1000);
   c.max_frames = r.integer("max_frames", 2, 10000);
   c.width = r.integer("width", 1, 8192);

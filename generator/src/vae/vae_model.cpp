@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "umf/generator/json_reader.h"
 #include "umf/generator/nn/safetensors.h"
 #include "umf/motion/error.h"
 
@@ -13,16 +14,12 @@ using nlohmann::json;
 
 const std::string& meta_value(const std::map<std::string, std::string>& metadata,
                               const std::string& key, const std::string& where) {
-  const auto it = metadata.find(key);
-  if (it == metadata.end()) fail(where, "metadata has no '" + key + "' (not a umf VAE file?)");
-  return it->second;
+  return metadata_entry(metadata, key, where, "umf VAE");
 }
 
 json meta_json(const std::map<std::string, std::string>& metadata, const std::string& key,
                const std::string& where) {
-  const json j = json::parse(meta_value(metadata, key, where), nullptr, false);
-  if (j.is_discarded()) fail(where, "metadata '" + key + "' is not valid JSON");
-  return j;
+  return metadata_json_entry(metadata, key, where, "umf VAE");
 }
 
 }  // namespace

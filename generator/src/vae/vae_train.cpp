@@ -4,14 +4,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <numeric>
 #include <optional>
-#include <sstream>
 
 #include "umf/generator/data/dataset.h"
 #include "umf/generator/nn/optim.h"
 #include "umf/generator/nn/safetensors.h"
+#include "umf/generator/train_log.h"
 #include "umf/generator/vae/vae_roundtrip.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
@@ -23,34 +22,13 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 constexpr int F = kFeatureDim;
 
-// Independent, reproducible streams: one per (seed, purpose, index).
-nn::Rng stream(uint64_t seed, uint64_t purpose, uint64_t index) {
-  return nn::Rng(seed ^ (purpose * 0x9E3779B97F4A7C15ull) ^ (index * 0xD1B54A32D192ED03ull));
-}
+using nn::stream;
 constexpr uint64_t kEpochStream = 1, kStepStream = 2;
 
 std::vector<FeatureMatrix> person_features(Scene scene, double fps) {
   for (Motion& m : scene.people)
     if (std::abs(m.fps - fps) > 1e-9) m = motion_resample(m, fps);
   return scene_features(scene);
-}
-
-void append_log(const fs::path& path, const json& line) {
-  std::ofstream out(path, std::ios::app);
-  out << line.dump() << "\n";
-  if (!out) fail(path.string(), "cannot write the training log");
-}
-
-// Keeps the log lines of epochs <= `epochs` (a resumed run rewrites what came after).
-void trim_log(const fs::path& path, int epochs) {
-  if (!fs::exists(path)) return;
-  std::ifstream in(path);
-  std::string line, kept;
-  while (std::getline(in, line)) {
-    const json j = json::parse(line, nullptr, false);
-    if (!j.is_discarded() && j.value("epoch", 0) <= epochs) kept += line + "\n";
-  }
-  write_file_atomic(path, kept);
 }
 
 json loss_json(const VaeLossTerms& l) {
@@ -382,7 +360,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
     std::map<std::string, std::string> metadata = vae_metadata(model);
     metadata["epoch"] = std::to_string(report.epoch);
     nn::save_training_state(checkpoint, model.store, trainer.optimiser(), nullptr, metadata);
-    append_log(log, {{"epoch", report.epoch},
+    append_log_line(log, {{"epoch", report.epoch},
                      {"step", report.step},
                      {"lr", report.lr},
                      {"loss", loss_json(report.loss)},

@@ -48,6 +48,9 @@ double gemm_peak_gflops(int repeats);
 // The VAE benchmark: encode + decode of one 300-frame person (vae_bench.cpp).
 const Benchmark& vae_benchmark();
 
+// The generation benchmark: text to N people, against a uniform baseline (generate_bench.cpp).
+const Benchmark& generate_benchmark();
+
 // The corpus-building benchmark (corpus_bench.cpp).
 const Benchmark& corpus_benchmark();
 

@@ -31,10 +31,11 @@ std::vector<int> stage_steps(int total, int stages);
 
 // The networks, read-only (const model, mutable run state: acts live in the sampler).
 struct FlowNets {
-  const nn::ParamStore* store = nullptr;
-  const FlowNet* prior = nullptr;           // P-Flow
-  const FlowNet* response = nullptr;        // S-Flow
-  const ContextAdapter* adapter = nullptr;  // S-Flow's
+  const nn::ParamStore* prior_store = nullptr;     // P-Flow's tensors
+  const nn::ParamStore* response_store = nullptr;  // S-Flow's and its adapter's
+  const FlowNet* prior = nullptr;                  // P-Flow
+  const FlowNet* response = nullptr;               // S-Flow
+  const ContextAdapter* adapter = nullptr;         // S-Flow's
   PyramidSchedule schedule;
 };
 

@@ -84,4 +84,10 @@ inline std::vector<float> normals(size_t n, Rng& rng) {
   return v;
 }
 
+// An independent, reproducible stream per (seed, purpose, index): a training run's epoch
+// shuffles, step noise and the like, so that a resumed run draws what an uninterrupted one would.
+inline Rng stream(uint64_t seed, uint64_t purpose, uint64_t index) {
+  return Rng(seed ^ (purpose * 0x9E3779B97F4A7C15ull) ^ (index * 0xD1B54A32D192ED03ull));
+}
+
 }  // namespace umf::nn

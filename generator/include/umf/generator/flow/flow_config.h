@@ -1,0 +1,72 @@
+// The flows' hyper-parameters (JSON under models/configs/flows/, also stored in every flow
+// checkpoint's metadata): P-Flow's and S-Flow's text heads and denoisers, S-Flow's Context
+// Adapter, the pyramid, the training recipe and the default sampling budget
+// (../shared/docs/UMF-method.md, sections 2-4). The latent's shape (P x R) is the VAE's.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "umf/generator/flow/solver.h"
+
+namespace umf::flow {
+
+// A transformer: width, odd layer count for SkipTransformers, heads, feed-forward width, dropout.
+struct TransformerConfig {
+  int width = 128;
+  int layers = 5;
+  int heads = 4;
+  int ff = 256;
+  float dropout = 0.1f;
+  bool operator==(const TransformerConfig&) const = default;
+};
+
+struct TextHeadConfig {
+  TransformerConfig transformer{128, 2, 4, 256, 0.1f};  // the head over the frozen word vectors
+  int max_words = 32;
+  bool operator==(const TextHeadConfig&) const = default;
+};
+
+struct FlowTrainConfig {
+  int batch = 64;           // latents per step
+  float lr = 1e-4f;         // AdamW, cosine decay to 0 over the run
+  float weight_decay = 0.f;
+  int epochs = 100;         // per flow
+  float grad_clip = 1.f;
+  int warmup_steps = 100;
+  float text_drop = 0.1f;   // classifier-free guidance: the text is replaced by "" this often
+  uint64_t seed = 1;
+  bool operator==(const FlowTrainConfig&) const = default;
+};
+
+struct SamplingDefaults {
+  int prior_steps = 50;     // P-Flow steps over all stages
+  int response_steps = 10;  // S-Flow steps per further person
+  Solver solver = Solver::kEuler;
+  float cfg = 3.f;          // guidance scale w
+  bool operator==(const SamplingDefaults&) const = default;
+};
+
+struct FlowConfig {
+  std::string name = "umf-small";
+  int stages = 2;                // K pyramid stages over the latent token grid (1: no pyramid)
+  TextHeadConfig prior_text, response_text;
+  TransformerConfig prior, response;  // the P-Flow and S-Flow denoisers (SkipTransformers)
+  TransformerConfig adapter{128, 2, 4, 256, 0.1f};  // the Context Adapter (a plain stack)
+  float lambda_recon = 1.f;      // S-Flow's context-path weight (0: no context path)
+  int max_people = 16;           // persons per scene the sampler is sized for (>= 2)
+  FlowTrainConfig train;
+  SamplingDefaults sampling;
+  bool operator==(const FlowConfig&) const = default;
+};
+
+// Throws umf::Error("<where>: ...") naming the key at fault.
+FlowConfig flow_config_from_json(const nlohmann::json& json, const std::string& where);
+nlohmann::json flow_config_json(const FlowConfig& config);
+FlowConfig read_flow_config(const std::filesystem::path& path);
+std::string flow_config_summary(const FlowConfig& config);
+
+}  // namespace umf::flow

@@ -1,0 +1,40 @@
+// The flows' training data: every clip's persons encoded by the frozen VAE into latents, once,
+// before training (the VAE never runs inside a flow's training step).
+//
+// A clip of F feature rows gives windows of exactly `frames` rows (the VAE's training crop) at a
+// stride of frames / 2; clips shorter than one window are left out (counted). Each window is
+// encoded once per choice of leader: every person in the leader's frame at the window's first
+// row (vae_train.h, window_frame), the leader first and the others in scene order after it. So a
+// P-Flow sample is always a person at the origin facing +Z, as the sampler's first person is, and
+// the persons after it are placed relative to it as in the data. Latents are the posterior means.
+// Mirrored clips (with mirrored captions) are added when asked.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "umf/generator/vae/vae_model.h"
+
+namespace umf::flow {
+
+struct LatentWindow {
+  size_t clip = 0;       // index into LatentSet::captions
+  int persons = 1;       // n: the leader, then n - 1 others
+  std::vector<float> z;  // (n, P, R)
+};
+
+struct LatentSet {
+  int P = 16, R = 32;
+  int frames = 120;  // feature rows per window
+  std::vector<std::vector<std::string>> captions;  // per clip (a mirrored clip is its own entry)
+  std::vector<LatentWindow> windows;
+  int64_t clips = 0;        // clips read
+  int64_t short_clips = 0;  // clips shorter than one window, left out
+};
+
+// Throws umf::Error naming the folder when the split has no clip long enough for one window.
+LatentSet encode_latent_set(const vae::VaeModel& vae, const std::filesystem::path& root,
+                            const std::string& split, bool with_mirrored);
+
+}  // namespace umf::flow

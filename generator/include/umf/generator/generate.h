@@ -1,0 +1,47 @@
+// Text to N people's motion with a trained UMF model: the prompt through both text heads, one
+// P-Flow pass for the first person, one S-Flow pass for each further person (sampler.h), every
+// latent decoded by the VAE, and the features turned into joint positions in the world frame W
+// (Z-up, ground z = 0, metres). The latents live in the first person's window frame (flow_data.h),
+// so the first person starts with its pelvis above the origin facing +X (W's forward; the
+// features' +Z), and everyone else is placed relative to it as in the training data.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "umf/generator/flow/flow_model.h"
+#include "umf/generator/flow/sampler.h"
+#include "umf/generator/text/vocab.h"
+#include "umf/generator/vae/vae_model.h"
+#include "umf/motion/motion.h"
+
+namespace umf::gen {
+
+struct GenerateOptions {
+  std::string text;
+  int people = 2;             // N, 1 .. the flows' max_people
+  uint64_t seed = 1;
+  double seconds = 0;         // duration; 0: the VAE's training window (its longest)
+  flow::SamplerBudget budget;
+};
+
+struct GenerateStats {
+  flow::SamplerCounts counts;
+  double flops = 0;  // matrix-product FLOPs of the whole sample (flows and decoding)
+};
+
+// The model's longest motion, seconds (the VAE's training window).
+double max_seconds(const vae::VaeModel& vae);
+
+// Throws umf::Error naming the problem: N out of range, a duration the VAE was not trained for,
+// flows of another VAE, or flows not trained for N (S-Flow is needed when N > 1).
+Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
+                     const text::Vocab& vocab, const GenerateOptions& options,
+                     GenerateStats* stats = nullptr);
+
+// The latents -> the scene (people's joints in W at the VAE's frame rate), `rows` feature rows
+// each (rows + 1 frames).
+Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
+                    int rows, nn::FlopCounter* flops = nullptr);
+
+}  // namespace umf::gen

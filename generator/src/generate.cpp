@@ -1,0 +1,85 @@
+// Text to N people's motion (generate.h).
+#include "umf/generator/generate.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "umf/generator/vae/vae.h"
+#include "umf/motion/error.h"
+#include "umf/motion/features.h"
+
+namespace umf::gen {
+namespace {
+
+std::string seconds_text(double s) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.2f", s);
+  return text;
+}
+
+}  // namespace
+
+double max_seconds(const vae::VaeModel& vae) {
+  return vae.config.train.crop_frames / vae.config.fps;
+}
+
+Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
+                    int rows, nn::FlopCounter* flops) {
+  const int N = static_cast<int>(latents.size());
+  std::vector<float> z;
+  for (const std::vector<float>& l : latents) z.insert(z.end(), l.begin(), l.end());
+  const std::vector<int> lengths(N, rows);
+  vae::VaeActs acts;
+  vae::vae_decode(acts, z.data(), lengths.data(), vae.store, vae.vae, N, rows, {}, flops);
+  vae::denormalise_features(acts.out.data(), static_cast<int64_t>(N) * rows, vae.stats);
+  Scene scene;
+  for (int n = 0; n < N; ++n) {
+    FeatureMatrix features(rows, kFeatureDim);
+    std::copy_n(&acts.out[static_cast<size_t>(n) * rows * kFeatureDim],
+                static_cast<size_t>(rows) * kFeatureDim, features.data());
+    scene.people.push_back(motion_from_features(features, CanonicalFrame{}, vae.config.fps));
+  }
+  return scene;
+}
+
+Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
+                     const text::Vocab& vocab, const GenerateOptions& o, GenerateStats* stats) {
+  const int max_people = flows.config.max_people;
+  if (o.people < 1 || o.people > max_people)
+    fail("generate", "--people " + std::to_string(o.people) + ": this model makes 1 to " +
+                         std::to_string(max_people) + " people");
+  if (flows.vae_fingerprint != flow::weights_fingerprint(vae.store))
+    fail("generate", "the flows were trained on another VAE's latents than the one given");
+  if (flows.trained == "none" || (o.people > 1 && flows.trained != "pflow+sflow"))
+    fail("generate", std::string("the flows' ") + (flows.trained == "none" ? "P-Flow" : "S-Flow") +
+                         " is not trained (it is needed for " + std::to_string(o.people) +
+                         " people)");
+  const double longest = max_seconds(vae);
+  const double seconds = o.seconds > 0 ? o.seconds : longest;
+  const int rows = static_cast<int>(std::lround(seconds * vae.config.fps));
+  if (!(seconds > 0) || rows < 2 || rows > vae.config.train.crop_frames)
+    fail("generate", "--seconds " + seconds_text(seconds) + ": this model makes motions of " +
+                         seconds_text(2.0 / vae.config.fps) + " to " + seconds_text(longest) +
+                         " s (its VAE was trained on windows of " +
+                         std::to_string(vae.config.train.crop_frames) + " frames)");
+  if (o.budget.prior_steps < flows.schedule.stages() || o.budget.response_steps < 1)
+    fail("generate", "the budget needs at least one step per pyramid stage (" +
+                         std::to_string(flows.schedule.stages()) + ") and per S-Flow pass");
+
+  const flow::TextCondition condition = flow::encode_condition(flows, vocab, o.text);
+  nn::Rng rng(o.seed);
+  nn::FlopCounter flops;
+  flow::SamplerCounts counts;
+  const std::vector<std::vector<float>> latents = flow::sample_people(
+      flow::flow_nets(flows), condition, o.people, o.budget, rng, &counts, &flops);
+  Scene scene = decode_people(vae, latents, rows, &flops);
+  scene.texts = {o.text};
+  scene.seed = o.seed;
+  if (stats) {
+    stats->counts = counts;
+    stats->flops = flops.flops;
+  }
+  return scene;
+}
+
+}  // namespace umf::gen

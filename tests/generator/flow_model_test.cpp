@@ -1,0 +1,166 @@
+// The flows' configs and model files: strict JSON, every bundled config readable, a file round
+// trip that reproduces the sampler's output bit for bit, and clear refusals (another config,
+// another VAE's flows, a damaged file).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "../common/errors.h"
+#include "../common/test_paths.h"
+#include "umf/generator/flow/flow_model.h"
+#include "umf/generator/generate.h"
+#include "umf/motion/error.h"
+#include "umf/motion/io.h"
+
+namespace umf::flow {
+namespace {
+
+using nlohmann::json;
+using test::error_of;
+
+// A tiny config: every transformer width 16, 2 heads, 1 or 3 layers.
+FlowConfig tiny_config() {
+  FlowConfig c;
+  c.name = "tiny";
+  const TransformerConfig t{16, 3, 2, 32, 0.f};
+  c.prior_text.transformer = {16, 1, 2, 32, 0.f};
+  c.prior_text.max_words = 8;
+  c.response_text = c.prior_text;
+  c.prior = t;
+  c.response = t;
+  c.adapter = {16, 1, 2, 32, 0.f};
+  c.max_people = 4;
+  return c;
+}
+
+text::Vocab tiny_vocab() {
+  text::VocabData d;
+  d.dim = 4;
+  d.words = {"walks", "jumps", "forward", "a", "person"};
+  for (size_t i = 0; i < d.words.size() * d.dim; ++i)
+    d.vectors.push_back(static_cast<float>((i * 37) % 11) / 11.f - 0.5f);
+  d.unknown.assign(d.dim, 0.1f);
+  return text::Vocab::from_data(d);
+}
+
+TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
+  const FlowConfig c = tiny_config();
+  EXPECT_EQ(flow_config_from_json(flow_config_json(c), "f.json"), c);
+  json j = flow_config_json(c);
+  j["stagse"] = 2;
+  EXPECT_EQ(error_of([&] { flow_config_from_json(j, "f.json"); }), "f.json: unknown key 'stagse'");
+  j = flow_config_json(c);
+  j["prior"]["layers"] = 4;
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); })
+                .find("f.json: prior: layers must be odd"),
+            std::string::npos);
+  j = flow_config_json(c);
+  j["sampling"]["solver"] = "heun";
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("heun"), std::string::npos);
+  j = flow_config_json(c);
+  j["train"].erase("text_drop");
+  EXPECT_EQ(error_of([&] { flow_config_from_json(j, "f.json"); }),
+            "f.json: train: missing key 'text_drop'");
+  j = flow_config_json(c);
+  j["sampling"]["prior_steps"] = 1;
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("fewer than the 2 pyramid"),
+            std::string::npos);
+}
+
+TEST(FlowModelTest, EveryBundledConfigReads) {
+  const auto dir = std::filesystem::path(UMF_SOURCE_DIR) / "models/configs/flows";
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const FlowConfig c = read_flow_config(entry.path());
+    EXPECT_EQ(c.name, entry.path().stem().string());
+    ++n;
+  }
+  EXPECT_GE(n, 5);
+  EXPECT_EQ(read_flow_config(dir / "ablation-no-pyramid.json").stages, 1);
+  EXPECT_EQ(read_flow_config(dir / "ablation-no-context-path.json").lambda_recon, 0.f);
+}
+
+TEST(FlowModelTest, FileRoundTripsBitForBitAndRefusesMismatches) {
+  const auto dir = test::scratch_dir();
+  const text::Vocab vocab = tiny_vocab();
+  FlowModel m = make_flow_model(tiny_config(), 16, 4, vocab.dim(), "0123abcd", false);
+  m.trained = "pflow+sflow";
+  save_flow_model(dir / "flows.safetensors", m);
+  const FlowModel back = load_flow_model(dir / "flows.safetensors");
+  EXPECT_EQ(back.config, m.config);
+  EXPECT_EQ(back.vae_fingerprint, "0123abcd");
+  EXPECT_EQ(back.trained, "pflow+sflow");
+  EXPECT_EQ(back.latent_tokens, 16);
+  EXPECT_EQ(back.latent_dim, 4);
+
+  const auto sample = [&](const FlowModel& model) {
+    const TextCondition c = encode_condition(model, vocab, "a person walks forward");
+    nn::Rng rng(5);
+    SamplerBudget budget;
+    budget.prior_steps = 4;
+    budget.response_steps = 2;
+    return sample_people(flow_nets(model), c, 3, budget, rng);
+  };
+  EXPECT_EQ(sample(m), sample(back));
+
+  FlowConfig other = tiny_config();
+  other.prior.width = 32;
+  EXPECT_NE(error_of([&] { load_flow_model(dir / "flows.safetensors", &other); })
+                .find("expected tiny (P-Flow width 32"),
+            std::string::npos);
+  write_file_atomic(dir / "bad.safetensors", "garbage");
+  EXPECT_NE(error_of([&] { load_flow_model(dir / "bad.safetensors"); }).find("bad.safetensors"),
+            std::string::npos);
+}
+
+TEST(FlowModelTest, GenerateRefusesWhatTheModelCannotDo) {
+  vae::VaeConfig vc;
+  vc.name = "tiny";
+  vc.width = 16;
+  vc.layers = 1;
+  vc.heads = 2;
+  vc.ff = 32;
+  vc.latent_tokens = 16;
+  vc.latent_dim = 4;
+  vc.train.crop_frames = 30;
+  const vae::FeatureStats stats{std::vector<float>(kFeatureDim, 0.f),
+                                std::vector<float>(kFeatureDim, 1.f)};
+  const vae::VaeModel vae = vae::make_vae_model(vc, stats, false);
+  const text::Vocab vocab = tiny_vocab();
+  FlowModel flows =
+      make_flow_model(tiny_config(), 16, 4, vocab.dim(), weights_fingerprint(vae.store), false);
+  gen::GenerateOptions o;
+  o.text = "a person jumps";
+  o.people = 2;
+  o.budget.prior_steps = 2;
+  o.budget.response_steps = 1;
+  EXPECT_NE(error_of([&] { gen::generate_scene(vae, flows, vocab, o); }).find("P-Flow is not trained"),
+            std::string::npos);
+  flows.trained = "pflow";
+  EXPECT_NE(error_of([&] { gen::generate_scene(vae, flows, vocab, o); }).find("S-Flow is not trained"),
+            std::string::npos);
+  o.people = 1;
+  const Scene one = gen::generate_scene(vae, flows, vocab, o);
+  EXPECT_EQ(one.num_people(), 1);
+  EXPECT_EQ(one.num_frames(), 31);  // the 30-row window: 31 frames
+  EXPECT_EQ(one.texts, std::vector<std::string>{"a person jumps"});
+  flows.trained = "pflow+sflow";
+  o.people = 5;
+  EXPECT_EQ(error_of([&] { gen::generate_scene(vae, flows, vocab, o); }),
+            "generate: --people 5: this model makes 1 to 4 people");
+  o.people = 4;
+  o.seconds = 2.0;
+  EXPECT_NE(error_of([&] { gen::generate_scene(vae, flows, vocab, o); }).find("--seconds 2.00: this model makes motions of 0.07 to 1.00 s"),
+            std::string::npos);
+  o.seconds = 0.5;
+  const Scene four = gen::generate_scene(vae, flows, vocab, o);
+  EXPECT_EQ(four.num_people(), 4);
+  EXPECT_EQ(four.num_frames(), 16);
+  EXPECT_EQ(four.people[3].p_W, gen::generate_scene(vae, flows, vocab, o).people[3].p_W);
+  flows.vae_fingerprint = "ffff";
+  EXPECT_NE(error_of([&] { gen::generate_scene(vae, flows, vocab, o); }).find("another VAE"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace umf::flow

@@ -1,0 +1,239 @@
+// UMF end to end at toy size: a tiny VAE and tiny flows, trained inside the test on two clips
+// (a walk forward and a jump in place, from the corpus generator), must tell the two prompts
+// apart: "walks forward" moves the pelvis forward, "jumps" lifts it. Also: the trainer's
+// checkpoints resume to the same result, and generation is deterministic for a seed.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "../common/test_paths.h"
+#include "umf/generator/corpus/actions.h"
+#include "umf/generator/corpus/locomotion.h"
+#include "umf/generator/corpus/rig.h"
+#include "umf/generator/data/corpus_io.h"
+#include "umf/generator/flow/flow_trainer.h"
+#include "umf/generator/generate.h"
+#include "umf/generator/text/vocab.h"
+#include "umf/generator/vae/vae_train.h"
+#include "umf/motion/error.h"
+
+namespace umf::gen {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr int kRows = 40;  // feature rows per window: 41 frames at 30 fps
+
+Scene one_person(Motion m, const std::string& caption) {
+  Scene s;
+  s.people.push_back(motion_crop(m, 0, kRows + 1));
+  s.texts = {caption};
+  return s;
+}
+
+Scene walk_clip() {
+  corpus::LocomotionParams p;
+  p.duration_s = 3.0;
+  p.start_standing = false;
+  nn::Rng rng(4);
+  return one_person(corpus::locomotion_generate(p, rng).motion, "a person walks forward");
+}
+
+Scene jump_clip() {
+  const corpus::Character c = corpus::character_make(1.0);
+  corpus::ActionParams p;
+  p.action = "jump";
+  p.repetitions = 2;
+  p.tempo = 1.3;
+  nn::Rng rng(5);
+  const std::vector<Pose> poses = corpus::action_generate(c, p, {}, rng);
+  return one_person(corpus::motion_from_poses(c, poses, 30.0), "a person jumps");
+}
+
+text::VocabData toy_vocab_data() {
+  text::VocabData d;
+  d.dim = 8;
+  d.words = {"a", "person", "walks", "forward", "jumps"};
+  nn::Rng rng(9);
+  d.vectors = nn::normals(d.words.size() * d.dim, rng);
+  d.unknown.assign(d.dim, 0.f);
+  return d;
+}
+
+vae::VaeConfig toy_vae_config() {
+  vae::VaeConfig c;
+  c.name = "toy";
+  c.width = 64;
+  c.layers = 1;
+  c.heads = 2;
+  c.ff = 128;
+  c.dropout = 0.f;
+  c.latent_tokens = 16;
+  c.latent_dim = 8;
+  c.max_frames = kRows;
+  c.train.crop_frames = kRows;
+  c.train.lr = 2e-3f;
+  return c;
+}
+
+flow::FlowConfig toy_flow_config() {
+  flow::FlowConfig c;
+  c.name = "toy";
+  c.prior_text.transformer = {32, 1, 2, 64, 0.f};
+  c.prior_text.max_words = 8;
+  c.response_text = c.prior_text;
+  c.prior = {32, 3, 2, 64, 0.f};
+  c.response = c.prior;
+  c.adapter = {32, 1, 2, 64, 0.f};
+  c.max_people = 4;
+  c.train.batch = 4;
+  c.train.lr = 2e-3f;
+  c.train.epochs = 300;
+  c.train.warmup_steps = 20;
+  c.train.text_drop = 0.2f;
+  return c;
+}
+
+struct ToyModel {
+  fs::path dir;
+  double vae_error_mm = 0;
+  vae::VaeModel vae;
+  flow::FlowModel flows;
+  text::Vocab vocab;
+};
+
+// The VAE fitted to both clips (and their mirror images, each in its own window frame), then
+// P-Flow trained by train_flow on a corpus folder of the two clips.
+ToyModel train_toy_model() {
+  ToyModel m;
+  m.dir = test::scratch_dir();
+  const fs::path corpus = m.dir / "corpus";
+  data::corpus_write_clip(corpus, "walk", walk_clip(), nullptr);
+  data::corpus_write_clip(corpus, "jump", jump_clip(), nullptr);
+  data::corpus_append_split(corpus, "train", {"walk", "jump"});
+  data::corpus_append_split(corpus, "val", {"walk", "jump"});
+  text::vocab_write(m.dir / "toy.vocab", toy_vocab_data(), text::VocabDType::kF32);
+  m.vocab = text::Vocab::load(m.dir / "toy.vocab");
+
+  const vae::VaeConfig vc = toy_vae_config();
+  const vae::SequenceSet clips = vae::load_sequences(corpus, "train", vc.fps, true);
+  vae::VaeModel trained = vae::make_vae_model(vc, vae::window_feature_stats(clips, vc), true);
+  vae::VaeTrainer trainer(trained);
+  std::vector<const FeatureMatrix*> seqs;
+  std::vector<vae::WindowFrame> frames;
+  for (const auto* set : {&clips.sequences, &clips.mirrored})
+    for (const FeatureMatrix& f : *set) {
+      seqs.push_back(&f);
+      frames.push_back(vae::window_frame(f, 0));
+    }
+  const vae::VaeBatch batch = vae::make_batch(seqs, std::vector<int64_t>(seqs.size(), 0),
+                                              std::vector<int>(seqs.size(), kRows),
+                                              trained.stats, &frames);
+  for (int step = 0; step < 800; ++step) {
+    nn::Rng rng(static_cast<uint64_t>(step));
+    trainer.step(batch, vc.train.lr, rng);
+  }
+  m.vae_error_mm = vae::evaluate_vae(trained, clips).mean_mm();
+  vae::save_vae_model(m.dir / "vae.safetensors", trained);
+  m.vae = vae::load_vae_model(m.dir / "vae.safetensors");
+
+  flow::FlowTrainOptions o;
+  o.stage = flow::FlowStage::kPrior;
+  o.data = corpus;
+  o.out = m.dir / "pflow";
+  o.vae = m.dir / "vae.safetensors";
+  o.vocab = m.dir / "toy.vocab";
+  o.config = toy_flow_config();
+  flow::train_flow(o);
+  m.flows = flow::load_flow_model(o.out / "flows.safetensors");
+  return m;
+}
+
+const ToyModel& toy_model() {
+  static const ToyModel m = train_toy_model();
+  return m;
+}
+
+struct PelvisMotion {
+  double forward_m = 0;  // displacement along the first frame's facing (W's +X), metres
+  double rise_m = 0;     // highest pelvis height above its first frame's, metres
+};
+
+// Averaged over a few seeds.
+PelvisMotion pelvis_motion(const ToyModel& m, const std::string& prompt) {
+  PelvisMotion sum;
+  constexpr int kSeeds = 4;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    GenerateOptions o;
+    o.text = prompt;
+    o.people = 1;
+    o.seed = static_cast<uint64_t>(seed);
+    o.budget.prior_steps = 20;
+    const Scene s = generate_scene(m.vae, m.flows, m.vocab, o);
+    const Motion& p = s.people[0];
+    const int64_t last = p.num_frames() - 1;
+    sum.forward_m += (p.joint_d(last, 0) - p.joint_d(0, 0)).x() / kSeeds;
+    double rise = 0;
+    for (int64_t t = 0; t <= last; ++t) rise = std::max(rise, p.joint_d(t, 0).z() - p.joint_d(0, 0).z());
+    sum.rise_m += rise / kSeeds;
+  }
+  return sum;
+}
+
+TEST(GenerateTest, TinyModelTellsWalkingFromJumping) {
+  const ToyModel& m = toy_model();
+  ASSERT_LT(m.vae_error_mm, 60.0) << "the toy VAE did not fit its two clips";
+  const PelvisMotion walk = pelvis_motion(m, "a person walks forward");
+  const PelvisMotion jump = pelvis_motion(m, "a person jumps");
+  RecordProperty("walk_forward_m", std::to_string(walk.forward_m));
+  RecordProperty("jump_forward_m", std::to_string(jump.forward_m));
+  RecordProperty("walk_rise_m", std::to_string(walk.rise_m));
+  RecordProperty("jump_rise_m", std::to_string(jump.rise_m));
+  EXPECT_GT(walk.forward_m, 0.3);
+  EXPECT_GT(walk.forward_m, jump.forward_m + 0.2);
+  EXPECT_GT(jump.rise_m, walk.rise_m + 0.05);
+}
+
+TEST(GenerateTest, SameSeedSameSceneOtherSeedOtherScene) {
+  const ToyModel& m = toy_model();
+  GenerateOptions o;
+  o.text = "a person walks forward";
+  o.people = 1;
+  o.seed = 3;
+  const Scene a = generate_scene(m.vae, m.flows, m.vocab, o);
+  const Scene b = generate_scene(m.vae, m.flows, m.vocab, o);
+  EXPECT_EQ(a.people[0].p_W, b.people[0].p_W);
+  o.seed = 4;
+  EXPECT_NE(generate_scene(m.vae, m.flows, m.vocab, o).people[0].p_W, a.people[0].p_W);
+}
+
+TEST(GenerateTest, ResumedFlowTrainingEqualsAnUninterruptedRun) {
+  const ToyModel& m = toy_model();
+  flow::FlowTrainOptions o;
+  o.stage = flow::FlowStage::kPrior;
+  o.data = m.dir / "corpus";
+  o.vae = m.dir / "vae.safetensors";
+  o.vocab = m.dir / "toy.vocab";
+  o.config = toy_flow_config();
+  o.config.train.epochs = 6;
+  o.out = m.dir / "whole";
+  EXPECT_TRUE(flow::train_flow(o).complete);
+  o.out = m.dir / "chunks";
+  o.config.train.epochs = 6;
+  o.max_minutes = 1e-9;  // stops after its first epoch
+  EXPECT_FALSE(flow::train_flow(o).complete);
+  o.resume = true;
+  o.max_minutes = 0;
+  EXPECT_EQ(flow::train_flow(o).epochs_done, 6);
+  const flow::FlowModel whole = flow::load_flow_model(m.dir / "whole" / "flows.safetensors");
+  const flow::FlowModel chunks = flow::load_flow_model(m.dir / "chunks" / "flows.safetensors");
+  EXPECT_EQ(std::vector<float>(whole.prior.store.values(),
+                               whole.prior.store.values() + whole.prior.store.buffer_numel()),
+            std::vector<float>(chunks.prior.store.values(),
+                               chunks.prior.store.values() + chunks.prior.store.buffer_numel()));
+  // the same run again without --resume is refused: it would overwrite the checkpoint
+  o.resume = false;
+  EXPECT_THROW(flow::train_flow(o), Error);
+}
+
+}  // namespace
+}  // namespace umf::gen
