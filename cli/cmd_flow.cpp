@@ -12,6 +12,7 @@
 
 #include "cli_util.h"
 #include "commands.h"
+#include "model_util.h"
 #include "umf/generator/flow/flow_trainer.h"
 #include "umf/generator/generate.h"
 #include "umf/generator/vae/vae_train.h"
@@ -24,8 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kVaeFile = "vae.safetensors";
-constexpr const char* kFlowsFile = "flows.safetensors";
 
 struct TrainFlowOptions {
   std::string data, config, out, vae, flows, vocab;
@@ -137,7 +136,11 @@ int run_train_all(const TrainFlowOptions& o) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() / 60;
     return std::max(1e-3, o.max_minutes - used);
   };
+  // a bundled name (configs/NAME.json, configs/flows/NAME.json) or a folder (vae.json, flows.json)
   const std::string name = o.config.empty() ? "umf-small" : o.config;
+  const bool folder = fs::is_directory(name);
+  const fs::path vae_config = folder ? fs::path(name) / "vae.json" : named_config(name, "");
+  const std::string flow_config = folder ? (fs::path(name) / "flows.json").string() : name;
   const fs::path out = o.out;
   const auto stopped = [] {
     std::printf("stopped: run again with --resume to continue\n");
@@ -147,7 +150,7 @@ int run_train_all(const TrainFlowOptions& o) {
   vae::VaeTrainOptions v;
   v.data = o.data;
   v.out = out / "vae";
-  v.config = vae::read_vae_config(named_config(name, ""));
+  v.config = vae::read_vae_config(vae_config);
   v.resume = o.resume && fs::exists(v.out / "checkpoint.safetensors");
   v.max_minutes = minutes_left();
   std::printf("training the VAE %s into %s%s\n", vae::vae_config_summary(v.config).c_str(),
@@ -163,7 +166,7 @@ int run_train_all(const TrainFlowOptions& o) {
   publish(v.out / kVaeFile, out / kVaeFile);
 
   TrainFlowOptions f = o;
-  f.config = name;
+  f.config = flow_config;
   f.vae = (out / kVaeFile).string();
   f.out = (out / "pflow").string();
   f.resume = o.resume && fs::exists(fs::path(f.out) / "checkpoint.safetensors");
@@ -181,11 +184,7 @@ int run_train_all(const TrainFlowOptions& o) {
 }
 
 int run_generate(const GenerateCliOptions& o) {
-  const fs::path model = o.model.empty() ? bundled_model_path("umf-small/flows.safetensors").parent_path()
-                                         : fs::path(o.model);
-  const vae::VaeModel vae = vae::load_vae_model(model / kVaeFile);
-  const flow::FlowModel flows = flow::load_flow_model(model / kFlowsFile);
-  const text::Vocab vocab = text::Vocab::load(vocab_or_bundled(o.vocab));
+  const LoadedModel model = load_model(o.model, o.vocab);
   gen::GenerateOptions g;
   g.text = o.text;
   g.people = o.people;
@@ -197,29 +196,14 @@ int run_generate(const GenerateCliOptions& o) {
   g.budget.cfg = static_cast<float>(o.cfg);
   gen::GenerateStats stats;
   const auto start = std::chrono::steady_clock::now();
-  Scene scene = gen::generate_scene(vae, flows, vocab, g, &stats);
+  const Scene scene = generate_with(model, g, &stats);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  scene.model = model.string();
-  scene.source = {{"kind", "generated"}, {"generator", "umf"}};
-  scene.extra_meta["generate"] = {
-      {"people", g.people},
-      {"seconds", static_cast<double>(scene.num_frames()) / scene.fps()},
-      {"prior_steps", g.budget.prior_steps},
-      {"response_steps", g.budget.response_steps},
-      {"solver", flow::solver_name(g.budget.solver)},
-      {"cfg", g.budget.cfg},
-      {"vae", vae::vae_config_summary(vae.config)},
-      {"flows", flow::flow_config_summary(flows.config)},
-      {"prior_evaluations", stats.counts.prior_evaluations},
-      {"response_evaluations", stats.counts.response_evaluations},
-      {"gflop", stats.flops / 1e9}};
-  std::printf("generated %d person(s), %lld frames at %g fps (%.2f s) from \"%s\" in %.2f s "
-              "(seed %llu, %d P-Flow + %d S-Flow evaluations)\n",
+  std::printf("generated %d person(s), %lld frames at %g fps from \"%s\" in %.2f s (seed %llu, "
+              "%d P-Flow + %d S-Flow evaluations, %.1f GFLOP)\n",
               scene.num_people(), static_cast<long long>(scene.num_frames()), scene.fps(),
-              static_cast<double>(scene.num_frames()) / scene.fps(), o.text.c_str(), seconds,
-              static_cast<unsigned long long>(o.seed), stats.counts.prior_evaluations,
-              stats.counts.response_evaluations);
+              o.text.c_str(), seconds, static_cast<unsigned long long>(o.seed),
+              stats.counts.prior_evaluations, stats.counts.response_evaluations, stats.flops / 1e9);
   write_scene_and_report(o.out, scene);
   return kExitOk;
 }
@@ -278,7 +262,8 @@ void register_flow(Registry& registry) {
   add_train_options(all, *a);
   all->add_option("--config", a->config,
                   "Bundled config name (models/configs/NAME.json for the VAE and "
-                  "models/configs/flows/NAME.json for the flows)")
+                  "models/configs/flows/NAME.json for the flows), or a folder holding vae.json "
+                  "and flows.json")
       ->default_val("umf-small");
 
   auto g = std::make_shared<GenerateCliOptions>();

@@ -12,6 +12,7 @@
 #include <set>
 
 #include "commands.h"
+#include "model_util.h"
 #include "umf/bridge/keys.h"
 #include "umf/bridge/protocol.h"
 #include "umf/bridge/server.h"
@@ -29,6 +30,8 @@ struct ServeCommandOptions {
   double heartbeat_s = 1.0;
   int hwm = bridge::ServerOptions{}.send_hwm;
   std::vector<std::string> files;
+  std::string model;  // "" = the bundled one when present; "none" = no generate
+  std::string vocab;
 };
 
 std::atomic<bridge::Server*> g_server{nullptr};
@@ -62,8 +65,36 @@ std::vector<std::string> ids_of(const std::vector<std::string>& files) {
   return ids;
 }
 
+// The `generate` command's model: the scene for a request (joints; people default 2, the model's
+// longest duration, seed 1).
+std::function<Scene(const bridge::ControlRequest&)> generator_of(const ServeCommandOptions& o,
+                                                                 std::string& described) {
+  if (o.model == "none") return {};
+  std::filesystem::path dir = o.model;
+  if (dir.empty()) {
+    try {
+      dir = bundled_model_dir();
+    } catch (const Error&) {
+      return {};  // no bundled model: generate answers that none is available
+    }
+  }
+  auto model = std::make_shared<const LoadedModel>(load_model(dir, o.vocab));
+  described = "generate with " + model->dir.string() + " (" +
+              flow::flow_config_summary(model->flows.config) + ")";
+  return [model](const bridge::ControlRequest& r) {
+    gen::GenerateOptions g;
+    g.text = r.text;
+    g.people = r.people.value_or(2);
+    g.seed = r.seed.value_or(1);
+    g.seconds = r.duration_s.value_or(0.0);
+    return generate_with(*model, g);
+  };
+}
+
 int run_serve(const ServeCommandOptions& o) {
   bridge::ServerOptions options;
+  std::string generator;
+  options.generate = generator_of(o, generator);
   options.pub_endpoint = o.pub;
   options.ctl_endpoint = o.ctl;
   options.heartbeat_s = o.heartbeat_s;
@@ -84,6 +115,7 @@ int run_serve(const ServeCommandOptions& o) {
   std::printf("umf serve: data on %s, control on %s%s\n", server.pub_endpoint().c_str(),
               server.ctl_endpoint().c_str(), o.curve.empty() ? "" : " (CurveZMQ)");
   for (const std::string& line : lines) std::printf("%s\n", line.c_str());
+  if (!generator.empty()) std::printf("  %s\n", generator.c_str());
   std::printf("ready; Ctrl-C stops\n");
   std::fflush(stdout);
   g_server.store(&server);
@@ -133,6 +165,10 @@ void register_serve(Registry& registry) {
   cmd->add_option("--heartbeat", o->heartbeat_s, "Seconds between umf.status messages (0: none)")
       ->default_val(1.0)
       ->check(CLI::Range(0.0, 3600.0));
+  cmd->add_option("--model", o->model,
+                  "Model folder for the generate command (default the bundled models/umf-small "
+                  "when present; none: no generate)");
+  cmd->add_option("--vocab", o->vocab, "Word vectors for --model (default the bundled ones)");
   cmd->add_option("--hwm", o->hwm,
                   "Messages queued per subscriber before it loses messages (ZMQ_SNDHWM)")
       ->check(CLI::Range(1, 10000000));

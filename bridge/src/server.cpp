@@ -79,6 +79,7 @@ std::string scene_id_from_path(const std::filesystem::path& path) {
 
 struct Server::Impl {
   ServerOptions options;
+  int64_t generated = 0;  // scenes made by `generate` without an id: generated_1, generated_2, ...
   zmq::context_t context{1};
   zmq::socket_t zap, pub, ctl;
   std::string pub_endpoint, ctl_endpoint;
@@ -276,8 +277,15 @@ struct Server::Impl {
                                                                       : r.scene);
         return scene_summary(*scenes.at(id));
       }
-      case Command::kGenerate:
-        throw Error(std::string(kGeneratorUnavailable));
+      case Command::kGenerate: {
+        if (!options.generate) throw Error(std::string(kGeneratorUnavailable));
+        const std::string id =
+            r.scene.empty() ? "generated_" + std::to_string(generated + 1) : r.scene;
+        check_scene_id(id, "generate");
+        const std::string loaded = load(options.generate(r), id);
+        if (r.scene.empty()) ++generated;
+        return scene_summary(*scenes.at(loaded));
+      }
       case Command::kPlay: {
         LoadedScene& s = find(r);
         check_frame(s, r.frame, "play");

@@ -270,6 +270,34 @@ TEST(BridgeServer, CurveAcceptsTheClientKeyAndNothingElse) {
   EXPECT_GE(s.server().counters().zap_rejected, 2u);
 }
 
+TEST(BridgeServer, GenerateLoadsTheModelsSceneAndPassesItsErrorsOn) {
+  ServerOptions options;
+  std::vector<ControlRequest> asked;
+  options.generate = [&](const ControlRequest& r) {
+    asked.push_back(r);
+    if (r.text == "fly") throw Error("generate: cannot fly");
+    return synthetic_scene(r.people.value_or(1), 30, false);
+  };
+  RunningServer s(std::move(options));
+  json reply = json::parse(s.server().handle_request(
+      R"({"cmd": "generate", "text": "two people wave", "people": 2, "seed": 7})"));
+  ASSERT_EQ(reply["ok"], true) << reply.dump();
+  EXPECT_EQ(reply["scene"], "generated_1");
+  EXPECT_EQ(reply["num_people"], 2);
+  EXPECT_EQ(reply["num_frames"], 30);
+  ASSERT_EQ(asked.size(), 1u);
+  EXPECT_EQ(asked[0].text, "two people wave");
+  EXPECT_EQ(asked[0].seed, 7u);
+  ASSERT_NE(s.server().header_of("generated_1"), nullptr);
+  reply = json::parse(
+      s.server().handle_request(R"({"cmd": "generate", "text": "a", "scene": "mine"})"));
+  EXPECT_EQ(reply["scene"], "mine");
+  reply = json::parse(s.server().handle_request(R"({"cmd": "generate", "text": "fly"})"));
+  EXPECT_EQ(reply["ok"], false);
+  EXPECT_EQ(reply["error"], "generate: cannot fly");
+  EXPECT_EQ(s.server().header_of("generated_2"), nullptr);  // nothing loaded for a failure
+}
+
 TEST(BridgeServer, GenerateAnswersThatNoModelIsAvailable) {
   RunningServer s;
   const json reply = json::parse(s.server().handle_request(R"({"cmd": "generate", "text": "a"})"));

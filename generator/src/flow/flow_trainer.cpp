@@ -191,9 +191,6 @@ const char* flow_stage_name(FlowStage stage) {
 FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& callbacks) {
   const auto started = std::chrono::steady_clock::now();
   const char* name = flow_stage_name(o.stage);
-  std::error_code ec;
-  fs::create_directories(o.out, ec);
-  if (ec) fail(o.out.string(), "cannot create the output folder: " + ec.message());
   const fs::path checkpoint = o.out / "checkpoint.safetensors", log = o.out / "log.jsonl";
   std::optional<nn::SafetensorsFile> resumed;
   if (o.resume) {
@@ -214,6 +211,10 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
   const vae::VaeModel vae = vae::load_vae_model(o.vae);
   const text::Vocab vocab = text::Vocab::load(o.vocab);
   FlowModel model = starting_model(o, vae, vocab.dim());
+  // every input read and checked before anything is written
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) fail(o.out.string(), "cannot create the output folder: " + ec.message());
   const LatentSet train = encode_latent_set(vae, o.data, "train", true);
   std::optional<LatentSet> val;
   if (o.val_samples > 0) val = encode_latent_set(vae, o.data, "val", false);

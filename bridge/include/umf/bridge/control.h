@@ -24,10 +24,10 @@ inline constexpr size_t kMaxPathBytes = 4096;
 inline constexpr size_t kMaxTextBytes = 4096;
 inline constexpr double kMaxGenerateDurationS = 600.0;
 
-// What a server answers to `generate` until the generator exists (issue 7: a clear error).
+// What a server without a text-to-motion model answers to `generate`.
 inline constexpr std::string_view kGeneratorUnavailable =
-    "generate: no text-to-motion model is available in this build yet (load a scene file "
-    "instead)";
+    "generate: this server has no text-to-motion model (start umf serve with a model, or load a "
+    "scene file instead)";
 
 enum class Command {
   kLoad,

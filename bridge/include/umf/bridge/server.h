@@ -47,6 +47,11 @@ struct ServerOptions {
   int send_hwm = 10000;                           // ZMQ_SNDHWM of the data socket, per subscriber
   double heartbeat_s = 1.0;                       // umf.status period; 0: no heartbeats
   int linger_ms = 200;                            // how long shutdown waits for queued messages
+  // The `generate` command's model: the scene for a request's text, people, seed and duration
+  // (throws umf::Error on what it cannot make, which becomes the error reply). The bridge knows no
+  // generator: the caller (umf serve) composes one. Empty: `generate` answers
+  // kGeneratorUnavailable. It runs on the serving thread, so playbacks wait while it works.
+  std::function<Scene(const ControlRequest&)> generate;
   // Called after each frame message is handed to the socket (benchmarks measure latency with it).
   std::function<void(std::string_view scene, uint64_t sequence, Clock::time_point deadline,
                      Clock::time_point sent)>

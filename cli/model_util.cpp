@@ -1,0 +1,41 @@
+// Loading model folders (model_util.h).
+#include "model_util.h"
+
+#include "cli_util.h"
+
+namespace umf::cli {
+
+std::filesystem::path bundled_model_dir() {
+  return bundled_model_path(std::string("umf-small/") + kFlowsFile).parent_path();
+}
+
+LoadedModel load_model(const std::filesystem::path& dir, const std::string& vocab) {
+  const std::filesystem::path folder = dir.empty() ? bundled_model_dir() : dir;
+  return {folder, vae::load_vae_model(folder / kVaeFile),
+          flow::load_flow_model(folder / kFlowsFile),
+          text::Vocab::load(vocab.empty() ? bundled_model_path("vocab/wink-sg100d-30k.vocab")
+                                          : std::filesystem::path(vocab))};
+}
+
+Scene generate_with(const LoadedModel& m, const gen::GenerateOptions& o, gen::GenerateStats* stats) {
+  gen::GenerateStats local;
+  gen::GenerateStats& s = stats ? *stats : local;
+  Scene scene = gen::generate_scene(m.vae, m.flows, m.vocab, o, &s);
+  scene.model = m.dir.string();
+  scene.source = {{"kind", "generated"}, {"generator", "umf"}};
+  scene.extra_meta["generate"] = {
+      {"people", o.people},
+      {"seconds", static_cast<double>(scene.num_frames() - 1) / scene.fps()},
+      {"prior_steps", o.budget.prior_steps},
+      {"response_steps", o.budget.response_steps},
+      {"solver", flow::solver_name(o.budget.solver)},
+      {"cfg", o.budget.cfg},
+      {"vae", vae::vae_config_summary(m.vae.config)},
+      {"flows", flow::flow_config_summary(m.flows.config)},
+      {"prior_evaluations", s.counts.prior_evaluations},
+      {"response_evaluations", s.counts.response_evaluations},
+      {"gflop", s.flops / 1e9}};
+  return scene;
+}
+
+}  // namespace umf::cli

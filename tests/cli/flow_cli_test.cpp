@@ -1,0 +1,137 @@
+// `umf train all | pflow | sflow` and `umf generate` on a tiny corpus with tiny configs, and their
+// errors.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "cli_run.h"
+#include "test_paths.h"
+#include "umf/motion/io.h"
+#include "umf/motion/scene_io.h"
+
+namespace umf {
+namespace {
+
+using test::run_umf;
+using test::RunResult;
+namespace fs = std::filesystem;
+
+const char* kTinyVae = R"({"name": "tiny", "fps": 30, "max_frames": 40, "width": 32,
+  "layers": 1, "heads": 2, "ff": 64, "dropout": 0, "latent_tokens": 16, "latent_dim": 4,
+  "latent_adapter": true,
+  "loss": {"kl": 1e-4, "position": 30, "trajectory": 100, "velocity": 30, "bone_length": 10, "foot_contact": 30},
+  "train": {"batch": 8, "lr": 1e-3, "weight_decay": 0, "epochs": 2, "grad_clip": 1,
+            "warmup_steps": 0, "crop_frames": 40, "noise_warmup_steps": 0, "seed": 1}})";
+
+const char* kTinyFlows = R"({"name": "tiny", "stages": 2,
+  "prior_text": {"width": 16, "layers": 1, "heads": 2, "ff": 32, "dropout": 0.1, "max_words": 16},
+  "response_text": {"width": 16, "layers": 1, "heads": 2, "ff": 32, "dropout": 0.1, "max_words": 16},
+  "prior": {"width": 16, "layers": 3, "heads": 2, "ff": 32, "dropout": 0.1},
+  "response": {"width": 16, "layers": 3, "heads": 2, "ff": 32, "dropout": 0.1},
+  "adapter": {"width": 16, "layers": 1, "heads": 2, "ff": 32, "dropout": 0.1},
+  "lambda_recon": 1, "max_people": 4,
+  "train": {"batch": 16, "lr": 1e-3, "weight_decay": 0, "epochs": 2, "grad_clip": 1,
+            "warmup_steps": 0, "text_drop": 0.1, "seed": 1},
+  "sampling": {"prior_steps": 50, "response_steps": 10, "solver": "euler", "cfg": 3}})";
+
+struct TinyModel {
+  fs::path dir, model;
+};
+
+// A corpus of 10 clips (1 or 2 people) and a model trained on it by `umf train all` in two
+// chunks (stopped after the VAE's first epoch, then resumed).
+const TinyModel& tiny_model() {
+  static const TinyModel m = [] {
+    TinyModel t;
+    t.dir = test::scratch_dir();
+    t.model = t.dir / "model";
+    const fs::path corpus = t.dir / "corpus", configs = t.dir / "tiny";
+    EXPECT_EQ(run_umf("corpus build --out " + corpus.string() +
+                          " --clips 10 --seed 3 --people 1-2 --quiet",
+                      t.dir)
+                  .exit_code,
+              0);
+    fs::create_directories(configs);
+    std::ofstream(configs / "vae.json") << kTinyVae;
+    std::ofstream(configs / "flows.json") << kTinyFlows;
+    const std::string train = "train all --data " + corpus.string() + " --config " +
+                              configs.string() + " --out " + t.model.string() + " --quiet";
+    RunResult r = run_umf(train + " --max-minutes 0.000001", t.dir);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("vae epoch 1/2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("stopped: run again with --resume"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(t.model / "flows.safetensors"));
+    r = run_umf(train + " --resume", t.dir);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("vae epoch 2/2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("pflow epoch 2/2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("sflow epoch 2/2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("model folder: " + t.model.string()), std::string::npos) << r.out;
+    return t;
+  }();
+  return m;
+}
+
+TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
+  const TinyModel& m = tiny_model();
+  for (const char* f : {"vae.safetensors", "flows.safetensors", "vae/log.jsonl",
+                        "pflow/log.jsonl", "sflow/log.jsonl", "sflow/checkpoint.safetensors"})
+    EXPECT_TRUE(fs::exists(m.model / f)) << f;
+  const std::string gen = "generate --model " + m.model.string() +
+                          " --text \"someone waves\" --people 3 --seed 4 --out ";
+  RunResult r = run_umf(gen + (m.dir / "a.npz").string(), m.dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("generated 3 person(s), 41 frames at 30 fps"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(seed 4, 50 P-Flow + 20 S-Flow evaluations"), std::string::npos) << r.out;
+  const Scene a = scene_read(m.dir / "a.npz");
+  EXPECT_EQ(a.num_people(), 3);
+  EXPECT_EQ(a.texts, std::vector<std::string>{"someone waves"});
+  EXPECT_EQ(a.seed, 4u);
+  EXPECT_EQ(a.extra_meta["generate"]["prior_steps"], 50);
+  EXPECT_EQ(a.extra_meta["generate"]["solver"], "euler");
+  EXPECT_EQ(a.source["kind"], "generated");
+  // deterministic: the same command gives the same bytes
+  r = run_umf(gen + (m.dir / "b.npz").string(), m.dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_file_bytes(m.dir / "a.npz"), read_file_bytes(m.dir / "b.npz"));
+  // another budget and solver
+  r = run_umf("generate --model " + m.model.string() +
+                  " --text walks --people 1 --seconds 1 --prior-steps 6 --response-steps 2 "
+                  "--solver rk4 --cfg 1 --out " + (m.dir / "c.npz").string(),
+              m.dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(scene_read(m.dir / "c.npz").num_frames(), 31);
+}
+
+TEST(FlowCliTest, BadInputIsAOneLineErrorAndWritesNothing) {
+  const TinyModel& m = tiny_model();
+  const std::string model = " --model " + m.model.string();
+  const std::string out = " --out " + (m.dir / "bad.npz").string();
+  struct Case {
+    std::string args, error;
+  };
+  const std::vector<Case> cases = {
+      {"generate --text hi --people 5" + model + out, "--people 5: this model makes 1 to 4 people"},
+      {"generate --text hi --seconds 60" + model + out, "--seconds 60.00: this model makes"},
+      {"generate --text hi --solver heun" + model + out, "heun"},
+      {"generate --text hi --model " + (m.dir / "nowhere").string() + out, "nowhere"},
+      {"train pflow --data " + (m.dir / "corpus").string() + " --vae " +
+           (m.model / "flows.safetensors").string() + " --out " + (m.dir / "p").string(),
+       "expected umf.vae"},
+      {"train sflow --data " + (m.dir / "corpus").string() + " --vae " +
+           (m.model / "vae.safetensors").string() + " --flows " +
+           (m.model / "vae.safetensors").string() + " --out " + (m.dir / "s").string(),
+       "expected umf.flows"},
+  };
+  for (const Case& c : cases) {
+    const RunResult r = run_umf(c.args, m.dir);
+    EXPECT_EQ(r.exit_code, 1) << c.args;
+    EXPECT_NE(r.err.find(c.error), std::string::npos) << c.args << " -> " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(m.dir / "bad.npz"));
+  EXPECT_EQ(run_umf("generate --text hi --people 0" + model + out, m.dir).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace umf
