@@ -88,7 +88,9 @@ bool run_flow_stage(const flow::FlowTrainOptions& options, bool quiet) {
   const flow::FlowTrainResult result = flow::train_flow(options, callbacks);
   std::printf("%s: %s after %d of %d epochs; flows in %s\n", flow::flow_stage_name(options.stage),
               result.complete ? "finished" : "stopped (resume with --resume)", result.epochs_done,
-              options.config.train.epochs, (options.out / kFlowsFile).c_str());
+              options.stage == flow::FlowStage::kPrior ? options.config.train.epochs
+                                                       : options.config.train.response_epochs,
+              (options.out / kFlowsFile).c_str());
   return result.complete;
 }
 
@@ -109,7 +111,9 @@ flow::FlowTrainOptions flow_options(const TrainFlowOptions& o, flow::FlowStage s
   } else {
     options.config = flow::read_flow_config(named_config("umf-small", "flows/"));
   }
-  if (o.epochs > 0) options.config.train.epochs = o.epochs;
+  if (o.epochs > 0)
+    (stage == flow::FlowStage::kPrior ? options.config.train.epochs
+                                      : options.config.train.response_epochs) = o.epochs;
   return options;
 }
 

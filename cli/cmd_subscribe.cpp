@@ -36,6 +36,9 @@ struct SubscribeCommandOptions {
   std::string curve;
   int64_t max_frames = 0;
   double timeout_s = 10.0;
+  std::string generate;  // ask the server to generate this prompt, then follow and play it
+  int people = 0;        // with generate: 0 = the server's default
+  int64_t seed = -1;     // with generate: -1 = the server's default
 };
 
 volatile std::sig_atomic_t g_interrupted = 0;
@@ -59,11 +62,30 @@ std::chrono::milliseconds wait_of(const SubscribeCommandOptions& o) {
                          : std::chrono::milliseconds(24h);
 }
 
-int run_subscribe(const SubscribeCommandOptions& o) {
+// Sends `generate` and returns the id of the scene the server made (the server loads it, so a
+// subscription made after this still receives its header).
+std::string request_generate(const SubscribeCommandOptions& o, const bridge::ClientOptions& client) {
+  nlohmann::json request = {{"cmd", "generate"}, {"text", o.generate}};
+  if (o.people > 0) request["people"] = o.people;
+  if (o.seed >= 0) request["seed"] = o.seed;
+  if (!o.scene.empty()) request["scene"] = o.scene;
+  bridge::ControlClient control(o.ctl, client);
+  const nlohmann::json reply = control.request(request);
+  const std::string id = reply.at("scene").get<std::string>();
+  std::fprintf(stderr, "generated scene '%s' from \"%s\"\n", id.c_str(), o.generate.c_str());
+  return id;
+}
+
+int run_subscribe(const SubscribeCommandOptions& given) {
+  bridge::ClientOptions client;
+  if (!given.curve.empty()) client.curve = bridge::read_client_keys(given.curve);
+  SubscribeCommandOptions o = given;
+  if (!o.generate.empty()) {
+    o.scene = request_generate(o, client);
+    o.play = true;
+  }
   if ((o.play || !o.record.empty()) && o.scene.empty())
     fail(o.play ? "--play" : "--record " + o.record, "needs --scene ID");
-  bridge::ClientOptions client;
-  if (!o.curve.empty()) client.curve = bridge::read_client_keys(o.curve);
   bridge::Subscriber sub(o.pub, client);
   std::optional<bridge::SceneRecorder> recorder;
   if (o.scene.empty()) {
@@ -155,6 +177,16 @@ void register_subscribe(Registry& registry) {
                   "error")
       ->default_val(10.0)
       ->check(CLI::Range(0.0, 86400.0));
+  CLI::Option* generate = cmd->add_option(
+      "--generate", o->generate,
+      "Ask the server to generate a scene from this prompt (under --scene's id when given), then "
+      "follow and play it");
+  cmd->add_option("--people", o->people, "With --generate: number of people")
+      ->check(CLI::Range(1, 64))
+      ->needs(generate);
+  cmd->add_option("--seed", o->seed, "With --generate: the random seed")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 62))
+      ->needs(generate);
 }
 
 }  // namespace umf::cli

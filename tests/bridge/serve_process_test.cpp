@@ -12,6 +12,7 @@
 #include "fixtures.h"
 #include "stream_checks.h"
 #include "test_paths.h"
+#include "umf/motion/scene_io.h"
 
 namespace umf::bridge {
 namespace {
@@ -219,6 +220,35 @@ void check_signal_stops_cleanly(int sig) {
 
 TEST(ServeProcessSignals, SigtermStopsCleanly) { check_signal_stops_cleanly(SIGTERM); }
 TEST(ServeProcessSignals, SigintStopsCleanly) { check_signal_stops_cleanly(SIGINT); }
+
+// `umf serve` with the bundled model makes a scene for `umf subscribe --generate` and streams it;
+// with --model none it says that it has no model.
+TEST(ServeProcessGenerate, SubscribeGeneratesAndRecordsAScene) {
+  const fs::path dir = test::scratch_dir();
+  const fs::path model = fs::path(UMF_SOURCE_DIR) / "models/umf-small";
+  if (!fs::exists(model / "flows.safetensors")) GTEST_SKIP() << "no bundled flows";
+  ServeChild serve({"--model", model.string()}, dir);
+  ASSERT_FALSE(serve.endpoints.pub.empty());
+  const std::string client = " --pub " + serve.endpoints.pub + " --ctl " + serve.endpoints.ctl;
+  const test::RunResult r = run_umf("subscribe" + client +
+                                        " --generate \"two people bow to each other\" --people 2 "
+                                        "--seed 3 --record " + (dir / "gen.npz").string(),
+                                    dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("generated scene 'generated_1'"), std::string::npos) << r.err;
+  const Scene got = scene_read(dir / "gen.npz");
+  EXPECT_EQ(got.num_people(), 2);
+  EXPECT_EQ(got.num_frames(), 121);  // the model's 4 s window at 30 fps
+
+  ServeChild none({"--model", "none"}, dir);
+  const test::RunResult refused =
+      run_umf("subscribe --pub " + none.endpoints.pub + " --ctl " + none.endpoints.ctl +
+                  " --generate hello",
+              dir);
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("this server has no text-to-motion model"), std::string::npos)
+      << refused.err;
+}
 
 TEST(ServeProcessErrors, BadInputIsAOneLineError) {
   const fs::path dir = test::scratch_dir();

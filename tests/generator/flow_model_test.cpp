@@ -62,6 +62,10 @@ TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   EXPECT_EQ(error_of([&] { flow_config_from_json(j, "f.json"); }),
             "f.json: train: missing key 'text_drop'");
   j = flow_config_json(c);
+  j["train"].erase("response_epochs");  // optional: S-Flow trains as long as P-Flow then
+  j["train"]["epochs"] = 7;
+  EXPECT_EQ(flow_config_from_json(j, "f.json").train.response_epochs, 7);
+  j = flow_config_json(c);
   j["sampling"]["prior_steps"] = 1;
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("fewer than the 2 pyramid"),
             std::string::npos);

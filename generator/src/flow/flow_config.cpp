@@ -49,13 +49,14 @@ json text_json(const TextHeadConfig& t) {
 }
 
 FlowTrainConfig train_from_json(const json& j, const std::string& where) {
-  const JsonReader r(j, where, {"batch", "lr", "weight_decay", "epochs", "grad_clip",
-                                "warmup_steps", "text_drop", "seed"});
+  const JsonReader r(j, where, {"batch", "lr", "weight_decay", "epochs", "response_epochs",
+                                "grad_clip", "warmup_steps", "text_drop", "seed"});
   FlowTrainConfig t;
   t.batch = r.integer("batch", 1, 65536);
   t.lr = r.number("lr", 1e-8, 1);
   t.weight_decay = r.number("weight_decay", 0, 1);
   t.epochs = r.integer("epochs", 1, 1000000);
+  t.response_epochs = r.has("response_epochs") ? r.integer("response_epochs", 1, 1000000) : t.epochs;
   t.grad_clip = r.number("grad_clip", 1e-6, 1e6);
   t.warmup_steps = r.integer("warmup_steps", 0, 100000000);
   t.text_drop = r.number("text_drop", 0, 1);
@@ -112,6 +113,7 @@ json flow_config_json(const FlowConfig& c) {
             {"lr", c.train.lr},
             {"weight_decay", c.train.weight_decay},
             {"epochs", c.train.epochs},
+            {"response_epochs", c.train.response_epochs},
             {"grad_clip", c.train.grad_clip},
             {"warmup_steps", c.train.warmup_steps},
             {"text_drop", c.train.text_drop},

@@ -170,9 +170,12 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   if (m.trained == "none") fail(where, "holds no trained P-Flow (train pflow first)");
   if (m.vae_fingerprint != vae_id)
     fail(where, "was trained on the latents of another VAE than " + o.vae.string());
-  if (!(m.config == o.config))
+  FlowConfig kept = m.config;  // S-Flow's own epochs are this run's to choose
+  kept.train.response_epochs = o.config.train.response_epochs;
+  if (!(kept == o.config))
     fail(where, "holds the flows " + flow_config_summary(m.config) + ", not the config given (" +
                     flow_config_summary(o.config) + ")");
+  m.config = o.config;
   if (m.word_dim != word_dim)
     fail(where, "was trained on " + std::to_string(m.word_dim) + "-d word vectors, the vocabulary has " +
                     std::to_string(word_dim));
@@ -244,13 +247,14 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
     val_items = loss.items(*val);
     if (val_items.size() > static_cast<size_t>(o.val_samples)) val_items.resize(o.val_samples);
   }
+  const int epochs = o.stage == FlowStage::kPrior ? tc.epochs : tc.response_epochs;
   const int64_t batches = (static_cast<int64_t>(items.size()) + tc.batch - 1) / tc.batch;
-  const nn::CosineSchedule schedule{tc.lr, 0.f, tc.warmup_steps, batches * tc.epochs};
+  const nn::CosineSchedule schedule{tc.lr, 0.f, tc.warmup_steps, batches * epochs};
   model.trained = o.stage == FlowStage::kPrior ? "pflow" : "pflow+sflow";
 
   FlowTrainResult result;
   result.epochs_done = first_epoch;
-  for (int epoch = first_epoch; epoch < tc.epochs; ++epoch) {
+  for (int epoch = first_epoch; epoch < epochs; ++epoch) {
     const auto epoch_start = std::chrono::steady_clock::now();
     std::vector<size_t> order = items;
     nn::Rng shuffle = nn::stream(tc.seed, kEpochStream, static_cast<uint64_t>(epoch));
@@ -279,7 +283,7 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
     }
     report.stage = o.stage;
     report.epoch = epoch + 1;
-    report.epochs = tc.epochs;
+    report.epochs = epochs;
     report.step = adamw.step_count();
     report.lr = nn::cosine_lr(schedule, report.step);
     report.loss /= static_cast<double>(std::max<int64_t>(steps, 1));
@@ -325,7 +329,7 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() / 60;
     if (o.max_minutes > 0 && minutes >= o.max_minutes) break;
   }
-  result.complete = result.epochs_done >= tc.epochs;
+  result.complete = result.epochs_done >= epochs;
   return result;
 }
 

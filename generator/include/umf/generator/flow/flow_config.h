@@ -34,7 +34,8 @@ struct FlowTrainConfig {
   int batch = 64;           // latents per step
   float lr = 1e-4f;         // AdamW, cosine decay to 0 over the run
   float weight_decay = 0.f;
-  int epochs = 100;         // per flow
+  int epochs = 100;          // P-Flow's
+  int response_epochs = 100; // S-Flow's (JSON: optional, default `epochs`)
   float grad_clip = 1.f;
   int warmup_steps = 100;
   float text_drop = 0.1f;   // classifier-free guidance: the text is replaced by "" this often
