@@ -61,8 +61,9 @@ class ServeProcess : public ::testing::Test {
     ASSERT_EQ(run_umf("retarget " + imported.string() + " --out " + cmu_->string(), *dir_).exit_code, 0);
     scene_write(*dir_ / "long.npz", synthetic_scene(1, 400, false));
     scene_write(*dir_ / "big.npz", synthetic_scene(8, 3000, true));
-    serve_ = new ServeChild({"--hwm", "100", cmu_->string(), (*dir_ / "long.npz").string(),
-                             (*dir_ / "big.npz").string()},
+    // no model: streaming is what this suite is about (ServeProcessGenerate tests generate)
+    serve_ = new ServeChild({"--hwm", "100", "--model", "none", cmu_->string(),
+                             (*dir_ / "long.npz").string(), (*dir_ / "big.npz").string()},
                             *dir_);
   }
   static void TearDownTestSuite() {
