@@ -77,13 +77,14 @@ nlohmann::json bench_generate(const BenchOptions& options, std::ostream& log) {
   const int repeats = std::max(1, options.repeats);
   for (const char* name : {"umf-small", "umf-release"}) {
     const SizedModel m = random_model(name, vocab.dim());
+    const gen::Generator generator(m.vae, m.flows, vocab);
     const std::string key = std::string(name) == "umf-small" ? "small" : "release";
     nlohmann::json seconds = nlohmann::json::object(), gflop = nlohmann::json::object();
     for (int people : {1, 2, 4, 8, 16}) {
       const gen::GenerateOptions o = paper_budget(people);
       gen::GenerateStats stats;
-      gen::generate_scene(m.vae, m.flows, vocab, o, &stats);  // warm-up and the FLOPs
-      const double s = median_seconds(repeats, [&] { gen::generate_scene(m.vae, m.flows, vocab, o); });
+      generator.generate(o, &stats);  // warm-up and the FLOPs
+      const double s = median_seconds(repeats, [&] { generator.generate(o); });
       seconds[std::to_string(people)] = s;
       gflop[std::to_string(people)] = stats.flops / 1e9;
       log << "generate " << name << " N = " << people << ": " << s << " s, " << stats.flops / 1e9

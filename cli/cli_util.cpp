@@ -65,6 +65,16 @@ std::filesystem::path bundled_scene_path(const std::string& name) {
   return bundled_path("scenes", "UMF_SCENES_DIR", name);
 }
 
+std::filesystem::path vocab_path(const std::string& option) {
+  return option.empty() ? bundled_model_path("vocab/wink-sg100d-30k.vocab")
+                        : std::filesystem::path(option);
+}
+
+std::filesystem::path config_path(const std::string& config, const std::string& folder) {
+  if (config.find('/') != std::string::npos || config.ends_with(".json")) return config;
+  return bundled_model_path("configs/" + folder + config + ".json");
+}
+
 std::filesystem::path humanoid_templates() {
   return bundled_model_path("humanoid/humanoid.json").parent_path();
 }

@@ -28,6 +28,14 @@ std::filesystem::path bundled_model_path(const std::string& relative);
 // then <source checkout>/scenes/<name>.
 std::filesystem::path bundled_scene_path(const std::string& name);
 
+// The word vectors `option` names, or the bundled ones (models/vocab/wink-sg100d-30k.vocab) when
+// it is empty.
+std::filesystem::path vocab_path(const std::string& option);
+
+// A config file (a path, or a name ending in .json), or the name of a bundled one:
+// models/configs/<folder><name>.json (folder "" for the VAE's, "flows/" for the flows').
+std::filesystem::path config_path(const std::string& config, const std::string& folder = "");
+
 // The folder of the humanoid templates (models/humanoid).
 std::filesystem::path humanoid_templates();
 

@@ -200,9 +200,7 @@ void register_corpus(Registry& registry) {
   CLI::App* stats_cmd =
       registry.add(*group, "stats",
                    "Counts per action and per number of people, durations, caption words", [stats] {
-                     const text::Vocab vocab = text::Vocab::load(
-                         stats->vocab.empty() ? bundled_model_path("vocab/wink-sg100d-30k.vocab")
-                                              : std::filesystem::path(stats->vocab));
+                     const text::Vocab vocab = text::Vocab::load(vocab_path(stats->vocab));
                      const data::CorpusStats s = data::corpus_stats(stats->dir, &vocab);
                      if (stats->json)
                        std::cout << stats_json(s).dump() << "\n";

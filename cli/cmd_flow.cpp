@@ -18,13 +18,11 @@
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
-#include "umf/motion/scene_io.h"
 
 namespace umf::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
 
 struct TrainFlowOptions {
   std::string data, config, out, vae, flows, vocab;
@@ -39,16 +37,6 @@ struct GenerateCliOptions {
   uint64_t seed = 1;
   double seconds = 0, cfg = 3;
 };
-
-// A config file, or the name of a bundled one (models/configs/<folder><name>.json).
-fs::path named_config(const std::string& config, const std::string& folder) {
-  if (config.find('/') != std::string::npos || config.ends_with(".json")) return config;
-  return bundled_model_path("configs/" + folder + config + ".json");
-}
-
-fs::path vocab_or_bundled(const std::string& vocab) {
-  return vocab.empty() ? bundled_model_path("vocab/wink-sg100d-30k.vocab") : fs::path(vocab);
-}
 
 void print_flow_epoch(const flow::FlowEpochReport& r) {
   if (r.stage == flow::FlowStage::kPrior)
@@ -100,17 +88,13 @@ flow::FlowTrainOptions flow_options(const TrainFlowOptions& o, flow::FlowStage s
   options.data = o.data;
   options.out = o.out;
   options.vae = o.vae;
-  options.vocab = vocab_or_bundled(o.vocab);
+  options.vocab = vocab_path(o.vocab);
   options.prior_flows = o.flows;
   options.resume = o.resume;
   options.max_minutes = o.max_minutes;
-  if (!o.config.empty()) {
-    options.config = flow::read_flow_config(named_config(o.config, "flows/"));
-  } else if (stage == flow::FlowStage::kResponse) {
-    options.config = flow::load_flow_model(o.flows).config;  // the P-Flow run's own
-  } else {
-    options.config = flow::read_flow_config(named_config("umf-small", "flows/"));
-  }
+  // no --config (S-Flow only: P-Flow's defaults to umf-small): the P-Flow run's own
+  options.config = o.config.empty() ? flow::load_flow_model(o.flows).config
+                                    : flow::read_flow_config(config_path(o.config, "flows/"));
   if (o.epochs > 0)
     (stage == flow::FlowStage::kPrior ? options.config.train.epochs
                                       : options.config.train.response_epochs) = o.epochs;
@@ -143,7 +127,7 @@ int run_train_all(const TrainFlowOptions& o) {
   // a bundled name (configs/NAME.json, configs/flows/NAME.json) or a folder (vae.json, flows.json)
   const std::string name = o.config.empty() ? "umf-small" : o.config;
   const bool folder = fs::is_directory(name);
-  const fs::path vae_config = folder ? fs::path(name) / "vae.json" : named_config(name, "");
+  const fs::path vae_config = folder ? fs::path(name) / "vae.json" : config_path(name);
   const std::string flow_config = folder ? (fs::path(name) / "flows.json").string() : name;
   const fs::path out = o.out;
   const auto stopped = [] {
@@ -188,7 +172,7 @@ int run_train_all(const TrainFlowOptions& o) {
 }
 
 int run_generate(const GenerateCliOptions& o) {
-  const LoadedModel model = load_model(o.model, o.vocab);
+  const std::unique_ptr<const LoadedModel> model = load_model(o.model, o.vocab);
   gen::GenerateOptions g;
   g.text = o.text;
   g.people = o.people;
@@ -200,7 +184,7 @@ int run_generate(const GenerateCliOptions& o) {
   g.budget.cfg = static_cast<float>(o.cfg);
   gen::GenerateStats stats;
   const auto start = std::chrono::steady_clock::now();
-  const Scene scene = generate_with(model, g, &stats);
+  const Scene scene = generate_with(*model, g, &stats);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("generated %d person(s), %lld frames at %g fps from \"%s\" in %.2f s (seed %llu, "

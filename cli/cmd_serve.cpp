@@ -78,7 +78,7 @@ std::function<Scene(const bridge::ControlRequest&)> generator_of(const ServeComm
       return {};  // no bundled model: generate answers that none is available
     }
   }
-  auto model = std::make_shared<const LoadedModel>(load_model(dir, o.vocab));
+  std::shared_ptr<const LoadedModel> model = load_model(dir, o.vocab);
   described = "generate with " + model->dir.string() + " (" +
               flow::flow_config_summary(model->flows.config) + ")";
   return [model](const bridge::ControlRequest& r) {

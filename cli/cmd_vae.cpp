@@ -31,12 +31,6 @@ struct RoundtripOptions {
   std::string in, model, out;
 };
 
-// A config file, or the name of a bundled one (models/configs/<name>.json).
-fs::path config_path(const std::string& config) {
-  if (config.find('/') != std::string::npos || config.ends_with(".json")) return config;
-  return bundled_model_path("configs/" + config + ".json");
-}
-
 int run_train_vae(const TrainVaeOptions& o) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
   vae::VaeTrainOptions options;

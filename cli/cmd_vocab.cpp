@@ -31,10 +31,6 @@ struct VocabUseOptions {
   std::string vocab;  // empty: the bundled file
 };
 
-fs::path vocab_path(const std::string& option) {
-  return option.empty() ? bundled_model_path(std::string("vocab/") + kBundledVocab) : fs::path(option);
-}
-
 std::string joined(const std::vector<std::string>& words, const std::string& separator = " ") {
   std::string out;
   for (const std::string& w : words) out += (out.empty() ? "" : separator) + w;

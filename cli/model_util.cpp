@@ -9,18 +9,21 @@ std::filesystem::path bundled_model_dir() {
   return bundled_model_path(std::string("umf-small/") + kFlowsFile).parent_path();
 }
 
-LoadedModel load_model(const std::filesystem::path& dir, const std::string& vocab) {
-  const std::filesystem::path folder = dir.empty() ? bundled_model_dir() : dir;
-  return {folder, vae::load_vae_model(folder / kVaeFile),
-          flow::load_flow_model(folder / kFlowsFile),
-          text::Vocab::load(vocab.empty() ? bundled_model_path("vocab/wink-sg100d-30k.vocab")
-                                          : std::filesystem::path(vocab))};
+std::unique_ptr<const LoadedModel> load_model(const std::filesystem::path& dir,
+                                              const std::string& vocab) {
+  auto m = std::make_unique<LoadedModel>();
+  m->dir = dir.empty() ? bundled_model_dir() : dir;
+  m->vae = vae::load_vae_model(m->dir / kVaeFile);
+  m->flows = flow::load_flow_model(m->dir / kFlowsFile);
+  m->vocab = text::Vocab::load(vocab_path(vocab));
+  m->generator.emplace(m->vae, m->flows, m->vocab);
+  return m;
 }
 
 Scene generate_with(const LoadedModel& m, const gen::GenerateOptions& o, gen::GenerateStats* stats) {
   gen::GenerateStats local;
   gen::GenerateStats& s = stats ? *stats : local;
-  Scene scene = gen::generate_scene(m.vae, m.flows, m.vocab, o, &s);
+  Scene scene = m.generator->generate(o, &s);
   scene.model = m.dir.string();
   scene.source = {{"kind", "generated"}, {"generator", "umf"}};
   scene.extra_meta["generate"] = {

@@ -42,14 +42,20 @@ Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<floa
   return scene;
 }
 
-Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
-                     const text::Vocab& vocab, const GenerateOptions& o, GenerateStats* stats) {
+Generator::Generator(const vae::VaeModel& vae, const flow::FlowModel& flows,
+                     const text::Vocab& vocab)
+    : vae_(vae), flows_(flows), vocab_(vocab) {
+  if (flows.vae_fingerprint != flow::weights_fingerprint(vae.store))
+    fail("generate", "the flows were trained on another VAE's latents than the one given");
+}
+
+Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const {
+  const vae::VaeModel& vae = vae_;
+  const flow::FlowModel& flows = flows_;
   const int max_people = flows.config.max_people;
   if (o.people < 1 || o.people > max_people)
     fail("generate", "--people " + std::to_string(o.people) + ": this model makes 1 to " +
                          std::to_string(max_people) + " people");
-  if (flows.vae_fingerprint != flow::weights_fingerprint(vae.store))
-    fail("generate", "the flows were trained on another VAE's latents than the one given");
   if (flows.trained == "none" || (o.people > 1 && flows.trained != "pflow+sflow"))
     fail("generate", std::string("the flows' ") + (flows.trained == "none" ? "P-Flow" : "S-Flow") +
                          " is not trained (it is needed for " + std::to_string(o.people) +
@@ -66,7 +72,7 @@ Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
     fail("generate", "the budget needs at least one step per pyramid stage (" +
                          std::to_string(flows.schedule.stages()) + ") and per S-Flow pass");
 
-  const flow::TextCondition condition = flow::encode_condition(flows, vocab, o.text);
+  const flow::TextCondition condition = flow::encode_condition(flows, vocab_, o.text);
   nn::Rng rng(o.seed);
   nn::FlopCounter flops;
   flow::SamplerCounts counts;
@@ -80,6 +86,12 @@ Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
     stats->flops = flops.flops;
   }
   return scene;
+}
+
+Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
+                     const text::Vocab& vocab, const GenerateOptions& options,
+                     GenerateStats* stats) {
+  return Generator(vae, flows, vocab).generate(options, stats);
 }
 
 }  // namespace umf::gen

@@ -11,14 +11,6 @@
 namespace umf::flow {
 namespace {
 
-constexpr int F = kFeatureDim;
-
-std::vector<FeatureMatrix> clip_features(Scene scene, double fps) {
-  for (Motion& m : scene.people)
-    if (std::abs(m.fps - fps) > 1e-9) m = motion_resample(m, fps);
-  return scene_features(scene);
-}
-
 // Every window of one clip (all persons' features in one canonical frame), once per leader.
 void add_windows(LatentSet& set, const vae::VaeModel& vae, const std::vector<FeatureMatrix>& persons,
                  size_t clip) {
@@ -61,7 +53,7 @@ LatentSet encode_latent_set(const vae::VaeModel& vae, const std::filesystem::pat
     if (with_mirrored) variants.push_back(data::scene_mirror(clip));
     for (const Scene& scene : variants) {
       if (scene.num_frames() < 3) break;
-      const std::vector<FeatureMatrix> persons = clip_features(scene, vae.config.fps);
+      const std::vector<FeatureMatrix> persons = vae::person_features(scene, vae.config.fps);
       if (persons.empty() || persons[0].rows() < set.frames) {
         ++set.short_clips;
         break;

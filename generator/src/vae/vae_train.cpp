@@ -25,12 +25,6 @@ constexpr int F = kFeatureDim;
 using nn::stream;
 constexpr uint64_t kEpochStream = 1, kStepStream = 2;
 
-std::vector<FeatureMatrix> person_features(Scene scene, double fps) {
-  for (Motion& m : scene.people)
-    if (std::abs(m.fps - fps) > 1e-9) m = motion_resample(m, fps);
-  return scene_features(scene);
-}
-
 json loss_json(const VaeLossTerms& l) {
   return {{"total", l.total},       {"reconstruction", l.reconstruction},
           {"kl", l.kl},             {"position", l.position}, {"trajectory", l.trajectory},
@@ -57,6 +51,12 @@ VaeLossTerms divided(VaeLossTerms l, double n) {
 }
 
 }  // namespace
+
+std::vector<FeatureMatrix> person_features(Scene scene, double fps) {
+  for (Motion& m : scene.people)
+    if (std::abs(m.fps - fps) > 1e-9) m = motion_resample(m, fps);
+  return scene_features(scene);
+}
 
 SequenceSet load_sequences(const fs::path& root, const std::string& split, double fps,
                            bool with_mirrored) {

@@ -33,8 +33,25 @@ struct GenerateStats {
 // The model's longest motion, seconds (the VAE's training window).
 double max_seconds(const vae::VaeModel& vae);
 
-// Throws umf::Error naming the problem: N out of range, a duration the VAE was not trained for,
-// flows of another VAE, or flows not trained for N (S-Flow is needed when N > 1).
+// A VAE and flows checked once to belong together (the flows' record of the VAE's weights
+// fingerprint: hashing a umf-release VAE takes about a third of a second, too much for every
+// sample), with the word vectors. It refers to the three: they must outlive it.
+class Generator {
+ public:
+  // Throws umf::Error when the flows were trained on another VAE's latents.
+  Generator(const vae::VaeModel& vae, const flow::FlowModel& flows, const text::Vocab& vocab);
+
+  // Throws umf::Error naming the problem: N out of range, a duration the VAE was not trained
+  // for, or flows not trained for N (S-Flow is needed when N > 1).
+  Scene generate(const GenerateOptions& options, GenerateStats* stats = nullptr) const;
+
+ private:
+  const vae::VaeModel& vae_;
+  const flow::FlowModel& flows_;
+  const text::Vocab& vocab_;
+};
+
+// One scene: Generator(vae, flows, vocab).generate(options, stats).
 Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
                      const text::Vocab& vocab, const GenerateOptions& options,
                      GenerateStats* stats = nullptr);

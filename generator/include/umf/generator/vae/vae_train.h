@@ -59,6 +59,9 @@ void from_window_frame(float* rows, int64_t n, const WindowFrame& frame);
 // Statistics over the windows the model is used on (vae_windows), each in its window frame.
 FeatureStats window_feature_stats(const SequenceSet& set, const VaeConfig& config);
 
+// Every person's features of a scene resampled to `fps`, all in person 0's canonical frame.
+std::vector<FeatureMatrix> person_features(Scene scene, double fps);
+
 // Reads a split of a dataset (data/dataset.h layouts) at `fps`. Clips of fewer than 3 frames
 // are skipped. Throws Error naming the folder or clip.
 SequenceSet load_sequences(const std::filesystem::path& root, const std::string& split,
