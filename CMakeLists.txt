@@ -13,12 +13,17 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(UMF_WERROR "Treat warnings as errors" OFF)
 # The engine trains on CPU: Eigen's GEMM is about 3x faster with AVX2/FMA than with the SSE2
-# baseline. Builds are made on the machine that runs them (scripts/build), so native is safe;
-# turn it off to build a binary for other CPUs. AVX-512 stays off: GCC 12 warns falsely inside
-# Eigen's AVX-512 kernels (-Wmaybe-uninitialized), and AVX2/FMA give the bulk of the speed.
-option(UMF_NATIVE "Optimise for this machine's CPU (-march=native, without AVX-512)" ON)
+# baseline, and on this project's VM (AMD Zen 5, full-width AVX-512) AVX-512 doubles it again
+# (one core, 2176 x 512 x 1024: 118 against 57 GFLOP/s). Builds are made on the machine that
+# runs them (scripts/build), so native is safe; turn it off to build a binary for other CPUs.
+option(UMF_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
 if(UMF_NATIVE)
-  add_compile_options(-march=native -mno-avx512f)
+  add_compile_options(-march=native)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12's AVX-512 intrinsics warn falsely (see the header): silenced in that header only
+    add_compile_options(
+      "$<$<COMPILE_LANGUAGE:CXX>:SHELL:-include ${CMAKE_SOURCE_DIR}/cmake/intrinsics_gcc12.h>")
+  endif()
 endif()
 add_compile_options(-Wall -Wextra)
 if(UMF_WERROR)

@@ -50,9 +50,10 @@ gen::GenerateOptions paper_budget(int people) {
   return o;
 }
 
-// The uniform baseline for N people: N full-resolution 60-step P-Flow passes, then decoding.
+// The uniform baseline for N people: N full-resolution 60-step P-Flow passes, then decoding
+// (through a workspace kept between samples, as gen::Generator keeps its own).
 void uniform_sample(const SizedModel& m, const text::Vocab& vocab, int people,
-                      nn::FlopCounter* flops) {
+                    vae::VaeActs& workspace, nn::FlopCounter* flops) {
   const flow::TextCondition c = flow::encode_condition(m.flows, vocab, kPrompt);
   flow::FlowNets nets = flow::flow_nets(m.flows);
   nets.schedule = flow::pyramid_schedule(m.flows.schedule.full_side, 1);
@@ -62,7 +63,7 @@ void uniform_sample(const SizedModel& m, const text::Vocab& vocab, int people,
   std::vector<std::vector<float>> latents;
   for (int n = 0; n < people; ++n)
     latents.push_back(flow::sample_prior(nets, c, people > 1 ? 1 : 0, budget, rng, nullptr, flops));
-  gen::decode_people(m.vae, latents, m.vae.config.train.crop_frames, flops);
+  gen::decode_people(m.vae, latents, m.vae.config.train.crop_frames, flops, &workspace);
 }
 
 nlohmann::json bench_generate(const BenchOptions& options, std::ostream& log) {
@@ -106,8 +107,10 @@ nlohmann::json bench_generate(const BenchOptions& options, std::ostream& log) {
     out[key + "_slope_s_per_person"] = (k * sns - sn * ss) / (k * snn - sn * sn);
     if (key == "release") {
       nn::FlopCounter flops;
-      uniform_sample(m, vocab, 2, &flops);
-      const double uniform = median_seconds(repeats, [&] { uniform_sample(m, vocab, 2, nullptr); });
+      vae::VaeActs workspace;
+      uniform_sample(m, vocab, 2, workspace, &flops);
+      const double uniform =
+          median_seconds(repeats, [&] { uniform_sample(m, vocab, 2, workspace, nullptr); });
       const double ours = seconds["2"].get<double>();
       out["release_n2_s"] = ours;
       out["release_n2_gflop"] = gflop["2"];

@@ -24,19 +24,16 @@ double max_seconds(const vae::VaeModel& vae) {
 }
 
 Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
-                    int rows, nn::FlopCounter* flops) {
-  const int N = static_cast<int>(latents.size());
-  std::vector<float> z;
-  for (const std::vector<float>& l : latents) z.insert(z.end(), l.begin(), l.end());
-  const std::vector<int> lengths(N, rows);
-  vae::VaeActs acts;
-  vae::vae_decode(acts, z.data(), lengths.data(), vae.store, vae.vae, N, rows, {}, flops);
-  vae::denormalise_features(acts.out.data(), static_cast<int64_t>(N) * rows, vae.stats);
+                    int rows, nn::FlopCounter* flops, vae::VaeActs* workspace) {
+  vae::VaeActs local;
+  vae::VaeActs& acts = workspace ? *workspace : local;
+  // person by person: one person's activations stay in cache, where N at once would not
   Scene scene;
-  for (int n = 0; n < N; ++n) {
+  for (const std::vector<float>& z : latents) {
+    vae::vae_decode(acts, z.data(), &rows, vae.store, vae.vae, 1, rows, {}, flops);
+    vae::denormalise_features(acts.out.data(), rows, vae.stats);
     FeatureMatrix features(rows, kFeatureDim);
-    std::copy_n(&acts.out[static_cast<size_t>(n) * rows * kFeatureDim],
-                static_cast<size_t>(rows) * kFeatureDim, features.data());
+    std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
     scene.people.push_back(motion_from_features(features, CanonicalFrame{}, vae.config.fps));
   }
   return scene;
@@ -72,13 +69,14 @@ Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const 
     fail("generate", "the budget needs at least one step per pyramid stage (" +
                          std::to_string(flows.schedule.stages()) + ") and per S-Flow pass");
 
+  const std::lock_guard<std::mutex> lock(workspace_->mutex);
   const flow::TextCondition condition = flow::encode_condition(flows, vocab_, o.text);
   nn::Rng rng(o.seed);
   nn::FlopCounter flops;
   flow::SamplerCounts counts;
   const std::vector<std::vector<float>> latents = flow::sample_people(
       flow::flow_nets(flows), condition, o.people, o.budget, rng, &counts, &flops);
-  Scene scene = decode_people(vae, latents, rows, &flops);
+  Scene scene = decode_people(vae, latents, rows, &flops, &workspace_->decode);
   scene.texts = {o.text};
   scene.seed = o.seed;
   if (stats) {

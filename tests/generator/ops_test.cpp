@@ -461,6 +461,38 @@ TEST(OpsTest, LinearMatchesNaive) {
   }
 }
 
+// Sampling's few-row products run through linear_forward's own kernel (ops_linear.cpp): every
+// row-block and column-block remainder, at and beyond the row limit where Eigen takes over, and
+// widths that are not a multiple of the vector width (Eigen again).
+TEST(OpsTest, LinearSmallRowsMatchesNaive) {
+  for (const int N : {1, 2, 3, 7, 14, 38, 95, 96, 97}) {
+    for (const int C : {16, 24, 48, 512}) {
+      for (const int OC : {1, 5, 12, 13, 25, 100}) {
+        Rng rng(static_cast<uint64_t>(N * 1000 + C * 10 + OC));
+        const Vec x = randn(rng, N * C), w = randn(rng, OC * C, 0.2f), b = randn(rng, OC);
+        Vec out(N * OC), out_ref(N * OC);
+        nn::linear_forward(out.data(), x.data(), w.data(), b.data(), N, C, OC);
+        nn::linear_forward_naive(out_ref.data(), x.data(), w.data(), b.data(), N, C, OC);
+        EXPECT_LE(rel_diff(out, out_ref), kNaiveTolerance) << N << "x" << C << "x" << OC;
+      }
+    }
+  }
+}
+
+// The guided pair [text, null] and the stages' batches must not change a row's velocity: up to
+// the small-rows limit each output row comes out bit for bit the same alone or among others.
+TEST(OpsTest, LinearRowDoesNotDependOnTheOtherRows) {
+  const int N = 38, C = 512, OC = 100;
+  Rng rng(33);
+  const Vec x = randn(rng, N * C), w = randn(rng, OC * C, 0.2f), b = randn(rng, OC);
+  Vec all(N * OC), one(OC);
+  nn::linear_forward(all.data(), x.data(), w.data(), b.data(), N, C, OC);
+  for (int n = 0; n < N; ++n) {
+    nn::linear_forward(one.data(), x.data() + n * C, w.data(), b.data(), 1, C, OC);
+    for (int o = 0; o < OC; ++o) ASSERT_EQ(one[o], all[n * OC + o]) << "row " << n << " out " << o;
+  }
+}
+
 TEST(OpsTest, LinearNullGradientsAreSkipped) {
   const int N = 4, C = 3, OC = 2;
   Rng rng(32);

@@ -1,6 +1,9 @@
 // Elementwise ops: activations (GELU, SiLU, ReLU), dropout, residual add, VAE reparameterisation.
 //
 // Dimensions: n = element count (any shape, flattened).
+#include <unsupported/Eigen/SpecialFunctions>
+
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
@@ -16,6 +19,25 @@ constexpr float kInvSqrt2Pi = 0.39894228040143267794f;
 
 bool run_parallel(int n) { return n >= internal::kParallelMinElements; }
 
+using ArrayMap = Eigen::Map<Eigen::ArrayXf>;
+using ConstArrayMap = Eigen::Map<const Eigen::ArrayXf>;
+
+// Phi(x) = (1 + erf(x / sqrt 2)) / 2 for n elements, through Eigen's vectorised erf (within
+// 1e-6 of the double-precision value; std::erf, one element at a time, took 6 % of a sample).
+void normal_cdf(float* out, const float* x, int n) {
+  const ConstArrayMap x_a(x, n);
+  ArrayMap(out, n) = 0.5f * (1.f + (x_a * kInvSqrt2).erf());
+}
+
+// Runs f(begin, count) over [0, n) in blocks, the blocks shared by the threads when n is large.
+template <typename F>
+void for_blocks(int n, F f) {
+  constexpr int kBlock = 4096;
+  const int blocks = (n + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static) if (run_parallel(n))
+  for (int b = 0; b < blocks; ++b) f(b * kBlock, std::min(kBlock, n - b * kBlock));
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -23,23 +45,25 @@ bool run_parallel(int n) { return n >= internal::kParallelMinElements; }
 
 void gelu_forward(float* out, const float* inp, int n) {
   assert(out != nullptr && inp != nullptr && n >= 0);
-#pragma omp parallel for schedule(static) if (run_parallel(n))
-  for (int i = 0; i < n; ++i) {
-    const float x = inp[i];
-    out[i] = 0.5f * x * (1.f + std::erf(x * kInvSqrt2));
-  }
+  for_blocks(n, [&](int begin, int count) {
+    // out = x * Phi(x)
+    normal_cdf(out + begin, inp + begin, count);
+    ArrayMap(out + begin, count) *= ConstArrayMap(inp + begin, count);
+  });
 }
 
 void gelu_backward(float* dinp, const float* dout, const float* inp, int n) {
   assert(dinp != nullptr && dout != nullptr && inp != nullptr && n >= 0);
-#pragma omp parallel for schedule(static) if (run_parallel(n))
-  for (int i = 0; i < n; ++i) {
+  for_blocks(n, [&](int begin, int count) {
     // out = x * Phi(x)  =>  dout/dx = Phi(x) + x * phi(x)
-    const float x = inp[i];
-    const float cdf = 0.5f * (1.f + std::erf(x * kInvSqrt2));
-    const float pdf = kInvSqrt2Pi * std::exp(-0.5f * x * x);
-    dinp[i] += dout[i] * (cdf + x * pdf);
-  }
+    float cdf[4096];
+    normal_cdf(cdf, inp + begin, count);
+    for (int i = 0; i < count; ++i) {
+      const float x = inp[begin + i];
+      const float pdf = kInvSqrt2Pi * std::exp(-0.5f * x * x);
+      dinp[begin + i] += dout[begin + i] * (cdf[i] + x * pdf);
+    }
+  });
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -3,6 +3,11 @@
 // Dimensions: N = rows (B*T), C = input channels, OC = output channels.
 #include <cassert>
 
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
+#include <immintrin.h>
+#define UMF_SMALL_ROWS_KERNEL 1
+#endif
+
 #include "nn/ops_internal.h"
 #include "umf/generator/nn/ops.h"
 
@@ -28,6 +33,100 @@ void column_sum_add(float* dst, const float* src, int N, int C) {
   }
 }
 
+#if UMF_SMALL_ROWS_KERNEL
+namespace {
+
+// Sampling multiplies a few rows (7 to 38 tokens x the guided pair) by large weight matrices.
+// Eigen packs both operands into blocks on every call, which at so few rows costs as much
+// memory traffic as the product itself, and splits the rows (not the columns) across threads.
+// This kernel reads every weight once, straight from its row-major layout: out[n, o] is the
+// dot product of inp row n with w row o, kRows x kCols of them at a time in vector registers
+// (kCols weight rows stay in L1 while every block of input rows passes them).
+float sum_8(__m256 v) {
+  __m128 sum = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  sum = _mm_hadd_ps(sum, sum);
+  sum = _mm_hadd_ps(sum, sum);
+  return _mm_cvtss_f32(sum);
+}
+
+#if defined(__AVX512F__)
+using Vec = __m512;
+constexpr int kLanes = 16;
+constexpr int kRows = 2;
+constexpr int kCols = 12;  // 24 accumulators + 12 weight vectors of the 32 registers
+Vec vec_zero() { return _mm512_setzero_ps(); }
+Vec vec_load(const float* p) { return _mm512_loadu_ps(p); }
+Vec vec_fmadd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
+// (not _mm512_reduce_add_ps: GCC 12 warns falsely inside it, -Wmaybe-uninitialized)
+float vec_sum(Vec v) {
+  const __m256 high = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1));
+  return sum_8(_mm256_add_ps(_mm512_castps512_ps256(v), high));
+}
+#else
+using Vec = __m256;
+constexpr int kLanes = 8;
+constexpr int kRows = 2;
+constexpr int kCols = 6;  // 12 accumulators + 6 weight vectors of the 16 registers
+Vec vec_zero() { return _mm256_setzero_ps(); }
+Vec vec_load(const float* p) { return _mm256_loadu_ps(p); }
+Vec vec_fmadd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
+float vec_sum(Vec v) { return sum_8(v); }
+#endif
+
+// out[R, Cols] (row stride OC) = inp[R, C] (row stride C) @ w[Cols, C]^T; C % kLanes == 0.
+// Each output accumulates over c in the same order whatever R and Cols are, so a row's result
+// does not depend on how many rows are multiplied with it.
+template <int R, int Cols>
+void dot_block(float* out, const float* inp, const float* w, int C, int OC) {
+  Vec acc[R][Cols];
+  for (int r = 0; r < R; ++r)
+    for (int o = 0; o < Cols; ++o) acc[r][o] = vec_zero();
+  for (int c = 0; c < C; c += kLanes) {
+    Vec w_v[Cols];
+    for (int o = 0; o < Cols; ++o) w_v[o] = vec_load(w + at(o, C) + c);
+    for (int r = 0; r < R; ++r) {
+      const Vec x_v = vec_load(inp + at(r, C) + c);
+      for (int o = 0; o < Cols; ++o) acc[r][o] = vec_fmadd(x_v, w_v[o], acc[r][o]);
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int o = 0; o < Cols; ++o) out[at(r, OC) + o] = vec_sum(acc[r][o]);
+}
+
+// out[N, Cols] for one block of Cols output channels, all rows.
+template <int Cols>
+void dot_column_block(float* out, const float* inp, const float* w, int N, int C, int OC) {
+  int n = 0;
+  for (; n + kRows <= N; n += kRows)
+    dot_block<kRows, Cols>(out + at(n, OC), inp + at(n, C), w, C, OC);
+  for (; n < N; ++n) dot_block<1, Cols>(out + at(n, OC), inp + at(n, C), w, C, OC);
+}
+
+}  // namespace
+
+// out[N, OC] = inp[N, C] @ w[OC, C]^T; threads own blocks of output channels (whole rows of w).
+void linear_small_rows(float* out, const float* inp, const float* w, int N, int C, int OC) {
+  const int num_blocks = OC / kCols;
+  const bool parallel = static_cast<long>(N) * C * OC >= (1L << 20);
+#pragma omp parallel for schedule(static) if (parallel)
+  for (int block = 0; block < num_blocks; ++block) {
+    const int o = block * kCols;
+    dot_column_block<kCols>(out + o, inp, w + at(o, C), N, C, OC);
+  }
+  for (int o = num_blocks * kCols; o < OC; ++o)
+    dot_column_block<1>(out + o, inp, w + at(o, C), N, C, OC);
+}
+
+bool use_small_rows_kernel(int N, int C) { return N <= kSmallRowsMax && C % kLanes == 0; }
+
+#else
+
+void linear_small_rows(float*, const float*, const float*, int, int, int) {}
+bool use_small_rows_kernel(int, int) { return false; }
+
+#endif
+
+
 }  // namespace internal
 
 using internal::MapConstRM;
@@ -37,10 +136,12 @@ void linear_forward(float* out, const float* inp, const float* w, const float* b
                     int OC) {
   assert(out != nullptr && inp != nullptr && w != nullptr && N >= 0 && C > 0 && OC > 0);
   MapRM out_m(out, N, OC);
-  const MapConstRM inp_m(inp, N, C);
-  const MapConstRM w_m(w, OC, C);
   // out = inp @ w^T
-  out_m.noalias() = inp_m * w_m.transpose();
+  if (internal::use_small_rows_kernel(N, C)) {
+    internal::linear_small_rows(out, inp, w, N, C, OC);
+  } else {
+    out_m.noalias() = MapConstRM(inp, N, C) * MapConstRM(w, OC, C).transpose();
+  }
   // out += b (broadcast over rows)
   if (b != nullptr) {
     const Eigen::Map<const Eigen::RowVectorXf> b_v(b, OC);

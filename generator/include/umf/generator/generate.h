@@ -7,6 +7,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 
 #include "umf/generator/flow/flow_model.h"
@@ -43,12 +45,20 @@ class Generator {
 
   // Throws umf::Error naming the problem: N out of range, a duration the VAE was not trained
   // for, or flows not trained for N (S-Flow is needed when N > 1).
+  // One sample at a time: calls from several threads take turns.
   Scene generate(const GenerateOptions& options, GenerateStats* stats = nullptr) const;
 
  private:
+  // The decoder's activations kept between samples: allocating them afresh for every sample
+  // (pages faulted in and zeroed) took about a third of a umf-release person's decoding.
+  struct Workspace {
+    std::mutex mutex;
+    vae::VaeActs decode;
+  };
   const vae::VaeModel& vae_;
   const flow::FlowModel& flows_;
   const text::Vocab& vocab_;
+  std::unique_ptr<Workspace> workspace_ = std::make_unique<Workspace>();
 };
 
 // One scene: Generator(vae, flows, vocab).generate(options, stats).
@@ -57,8 +67,9 @@ Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
                      GenerateStats* stats = nullptr);
 
 // The latents -> the scene (people's joints in W at the VAE's frame rate), `rows` feature rows
-// each (rows + 1 frames).
+// each (rows + 1 frames). One person at a time through `workspace` (reused between calls when
+// given: its buffers are then already sized).
 Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
-                    int rows, nn::FlopCounter* flops = nullptr);
+                    int rows, nn::FlopCounter* flops = nullptr, vae::VaeActs* workspace = nullptr);
 
 }  // namespace umf::gen
