@@ -63,7 +63,7 @@ void uniform_sample(const SizedModel& m, const text::Vocab& vocab, int people,
   std::vector<std::vector<float>> latents;
   for (int n = 0; n < people; ++n)
     latents.push_back(flow::sample_prior(nets, c, people > 1 ? 1 : 0, budget, rng, nullptr, flops));
-  gen::decode_people(m.vae, latents, m.vae.config.train.crop_frames, flops, &workspace);
+  gen::decode_people(m.vae, latents, m.vae.config.train.crop_frames, true, flops, &workspace);
 }
 
 nlohmann::json bench_generate(const BenchOptions& options, std::ostream& log) {

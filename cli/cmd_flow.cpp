@@ -36,6 +36,7 @@ struct GenerateCliOptions {
   int people = 2, prior_steps = 50, response_steps = 10;
   uint64_t seed = 1;
   double seconds = 0, cfg = 3;
+  bool no_foot_lock = false;
 };
 
 void print_flow_epoch(const flow::FlowEpochReport& r) {
@@ -182,6 +183,7 @@ int run_generate(const GenerateCliOptions& o) {
   g.budget.response_steps = o.response_steps;
   g.budget.solver = flow::parse_solver(o.solver, "--solver");
   g.budget.cfg = static_cast<float>(o.cfg);
+  g.foot_lock = !o.no_foot_lock;
   gen::GenerateStats stats;
   const auto start = std::chrono::steady_clock::now();
   const Scene scene = generate_with(*model, g, &stats);
@@ -220,7 +222,7 @@ void register_flow(Registry& registry) {
   CLI::App* train = registry.app().get_subcommand("train");
   const char* flow_configs =
       "Flow config file, or a bundled config's name (models/configs/flows: umf-small, umf-paper, "
-      "umf-release, ablation-no-pyramid, ablation-no-context-path)";
+      "umf-release, ablation-no-pyramid, ablation-no-context-path, ablation-no-context-adapter)";
 
   auto p = std::make_shared<TrainFlowOptions>();
   CLI::App* pflow = registry.add(*train, "pflow", "Train P-Flow on a frozen VAE's latents",
@@ -271,6 +273,9 @@ void register_flow(Registry& registry) {
       ->check(CLI::Range(1, 100000));
   generate->add_option("--solver", g->solver, "euler or rk4")->default_val("euler");
   generate->add_option("--cfg", g->cfg, "Classifier-free guidance scale w")->default_val(3.0)->check(CLI::Range(0.0, 100.0));
+  generate->add_flag("--no-foot-lock", g->no_foot_lock,
+                     "Keep the decoded feet as they are (by default a foot is held still over "
+                     "each contact the model decodes, the knee re-solved)");
   generate->add_option("--model", g->model,
                        "Model folder with vae.safetensors and flows.safetensors (default the "
                        "bundled models/umf-small)");

@@ -7,6 +7,7 @@
 #include "umf/generator/vae/vae.h"
 #include "umf/motion/error.h"
 #include "umf/motion/features.h"
+#include "umf/motion/foot_lock.h"
 
 namespace umf::gen {
 namespace {
@@ -24,7 +25,7 @@ double max_seconds(const vae::VaeModel& vae) {
 }
 
 Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
-                    int rows, nn::FlopCounter* flops, vae::VaeActs* workspace) {
+                    int rows, bool foot_lock, nn::FlopCounter* flops, vae::VaeActs* workspace) {
   vae::VaeActs local;
   vae::VaeActs& acts = workspace ? *workspace : local;
   // person by person: one person's activations stay in cache, where N at once would not
@@ -34,7 +35,9 @@ Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<floa
     vae::denormalise_features(acts.out.data(), rows, vae.stats);
     FeatureMatrix features(rows, kFeatureDim);
     std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
-    scene.people.push_back(motion_from_features(features, CanonicalFrame{}, vae.config.fps));
+    Motion motion = motion_from_features(features, CanonicalFrame{}, vae.config.fps);
+    if (foot_lock) lock_feet(motion, contacts_from_features(features));
+    scene.people.push_back(std::move(motion));
   }
   return scene;
 }
@@ -76,7 +79,7 @@ Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const 
   flow::SamplerCounts counts;
   const std::vector<std::vector<float>> latents = flow::sample_people(
       flow::flow_nets(flows), condition, o.people, o.budget, rng, &counts, &flops);
-  Scene scene = decode_people(vae, latents, rows, &flops, &workspace_->decode);
+  Scene scene = decode_people(vae, latents, rows, o.foot_lock, &flops, &workspace_->decode);
   scene.texts = {o.text};
   scene.seed = o.seed;
   if (stats) {

@@ -89,7 +89,22 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   EXPECT_EQ(a.seed, 4u);
   EXPECT_EQ(a.extra_meta["generate"]["prior_steps"], 50);
   EXPECT_EQ(a.extra_meta["generate"]["solver"], "euler");
+  EXPECT_EQ(a.extra_meta["generate"]["foot_lock"], true);
   EXPECT_EQ(a.source["kind"], "generated");
+  // --no-foot-lock: the raw decoding; the lock moves nothing but knees, ankles and toe bases
+  r = run_umf(gen + (m.dir / "raw.npz").string() + " --no-foot-lock", m.dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Scene raw = scene_read(m.dir / "raw.npz");
+  EXPECT_EQ(raw.extra_meta["generate"]["foot_lock"], false);
+  ASSERT_EQ(raw.num_frames(), a.num_frames());
+  for (int n = 0; n < 3; ++n)
+    for (int64_t t = 0; t < a.num_frames(); ++t)
+      for (int j = 0; j < kNumJoints; ++j) {
+        if (j == kLeftKnee || j == kRightKnee || j == kLeftAnkle || j == kRightAnkle ||
+            j == kLeftFoot || j == kRightFoot)
+          continue;
+        ASSERT_EQ(raw.people[n].joint(t, j), a.people[n].joint(t, j)) << n << " " << t << " " << j;
+      }
   // deterministic: the same command gives the same bytes
   r = run_umf(gen + (m.dir / "b.npz").string(), m.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -17,10 +17,10 @@ constexpr int P = 4, R = 3;
 struct Fixture {
   nn::ParamStore store;
   ContextAdapter net;
-  Fixture() {
+  explicit Fixture(int layers = 2) {
     ContextAdapterDims d;
     d.transformer = {16, 2, 32, 0.f};
-    d.layers = 2;
+    d.layers = layers;
     d.latent_tokens = P;
     d.latent_dim = R;
     net = add_context_adapter(store, "sflow.context", d);
@@ -54,6 +54,31 @@ TEST(ContextAdapterTest, OneToFifteenPersonsAndPaddedSlotsIgnored) {
     const std::vector<float> tight = f.context(z, {m}, m);
     for (size_t i = 0; i < c.size(); ++i) EXPECT_NEAR(tight[i], c[i], 1e-5) << m << " persons";
   }
+}
+
+// The "no context adapter" ablation (layers 0): no tensors, the context is the latents' mean.
+TEST(ContextAdapterTest, WithoutTheAdapterTheContextIsTheMeanOfTheLatents) {
+  Fixture f(0);
+  EXPECT_EQ(f.store.size(), 0);
+  const int M = 5;
+  for (int m = 1; m <= M; ++m) {
+    const std::vector<float> z = randoms(static_cast<size_t>(M) * P * R, 10 + m);
+    const std::vector<float> c = f.context(z, {m}, M);
+    ASSERT_EQ(c.size(), size_t(P) * R);
+    for (int i = 0; i < P * R; ++i) {
+      double mean = 0;
+      for (int k = 0; k < m; ++k) mean += z[static_cast<size_t>(k) * P * R + i];
+      EXPECT_NEAR(c[i], mean / m, 1e-6) << m << " persons, element " << i;
+    }
+  }
+  // its backward has nothing to do, and does it without touching the (empty) store
+  ContextAdapterActs a;
+  const std::vector<float> z = randoms(static_cast<size_t>(2) * P * R, 3);
+  const int persons = 2;
+  context_adapter_forward(a, z.data(), &persons, 1, 2, f.store, f.net, {});
+  ContextAdapterScratch scratch;
+  const std::vector<float> dcontext(static_cast<size_t>(P) * R, 1.f);
+  context_adapter_backward(f.store, scratch, dcontext.data(), a, f.net);
 }
 
 TEST(ContextAdapterTest, TheOrderOfThePersonsDoesNotMatter) {

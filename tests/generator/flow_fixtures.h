@@ -39,7 +39,8 @@ struct TinyFlowModel {
   FlowNet prior, response;
   ContextAdapter adapter;
   PyramidSchedule schedule = flow::pyramid_schedule(4, 2);
-  explicit TinyFlowModel(bool with_grads, int R = 4, int E = 8) {
+  // adapter_layers 0: no Context Adapter (the ablation)
+  explicit TinyFlowModel(bool with_grads, int R = 4, int E = 8, int adapter_layers = 2) {
     const FlowNetDims d = tiny_flow_dims(R, E);
     prior = flow::add_flow_net(store, "pflow", d, FlowKind::kPrior);
     response = flow::add_flow_net(store, "sflow", d, FlowKind::kResponse);
@@ -47,6 +48,7 @@ struct TinyFlowModel {
     a.transformer = d.transformer;
     a.latent_tokens = d.latent_tokens;
     a.latent_dim = R;
+    a.layers = adapter_layers;
     adapter = flow::add_context_adapter(store, "sflow.context", a);
     store.allocate(with_grads);
     nn::Rng rng(3);

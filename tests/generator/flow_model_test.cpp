@@ -79,9 +79,44 @@ TEST(FlowModelTest, EveryBundledConfigReads) {
     EXPECT_EQ(c.name, entry.path().stem().string());
     ++n;
   }
-  EXPECT_GE(n, 5);
+  EXPECT_GE(n, 6);
   EXPECT_EQ(read_flow_config(dir / "ablation-no-pyramid.json").stages, 1);
   EXPECT_EQ(read_flow_config(dir / "ablation-no-context-path.json").lambda_recon, 0.f);
+  const FlowConfig no_adapter = read_flow_config(dir / "ablation-no-context-adapter.json");
+  EXPECT_FALSE(no_adapter.context_adapter);
+  EXPECT_TRUE(read_flow_config(dir / "umf-small.json").context_adapter);
+  // "adapter": null is written back as null
+  EXPECT_TRUE(flow_config_json(no_adapter)["adapter"].is_null());
+  EXPECT_EQ(flow_config_from_json(flow_config_json(no_adapter), "f.json"), no_adapter);
+}
+
+// The no-adapter ablation end to end: its file has no Context Adapter tensors, reads back, and
+// samples three people deterministically.
+TEST(FlowModelTest, ModelWithoutAContextAdapterSavesLoadsAndSamples) {
+  const auto dir = test::scratch_dir();
+  const text::Vocab vocab = tiny_vocab();
+  FlowConfig c = tiny_config();
+  c.context_adapter = false;
+  FlowModel m = make_flow_model(c, 16, 4, vocab.dim(), "0123abcd", false);
+  m.trained = "pflow+sflow";
+  for (const nn::TensorView& t : m.response.store.value_views(""))
+    EXPECT_EQ(t.name.find("sflow.context."), std::string::npos) << t.name;
+  save_flow_model(dir / "flows.safetensors", m);
+  const FlowModel back = load_flow_model(dir / "flows.safetensors");
+  EXPECT_FALSE(back.config.context_adapter);
+  const auto sample = [&](const FlowModel& model) {
+    const TextCondition text = encode_condition(model, vocab, "two people walk");
+    SamplerBudget budget;
+    budget.prior_steps = 4;
+    budget.response_steps = 2;
+    nn::Rng rng(5);
+    return sample_people(flow_nets(model), text, 3, budget, rng);
+  };
+  const auto people = sample(back);
+  ASSERT_EQ(people.size(), 3u);
+  for (const auto& z : people)
+    for (float v : z) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_EQ(sample(back), sample(m));
 }
 
 TEST(FlowModelTest, FileRoundTripsBitForBitAndRefusesMismatches) {

@@ -15,7 +15,7 @@ namespace {
 constexpr int P = 16, R = 4, E = 8, B = 4, M = 3;
 
 struct TinyModel : test::TinyFlowModel {
-  TinyModel() : TinyFlowModel(true, R, E) {}
+  explicit TinyModel(int adapter_layers = 2) : TinyFlowModel(true, R, E, adapter_layers) {}
 };
 
 using test::randoms;
@@ -83,6 +83,25 @@ TEST(FlowTrainTest, ResponseGradientsReachTheContextAdapter) {
     if (m.store.name(i).rfind("sflow.context.", 0) == 0)
       for (int64_t j = 0; j < m.store.numel(i); ++j) adapter_grad += std::abs(m.store.grad(i)[j]);
   EXPECT_GT(adapter_grad, 0.0);
+}
+
+// The no-adapter ablation: the context is the previous persons' mean latent, S-Flow's gradients
+// still check and its loss still falls.
+TEST(FlowTrainTest, ResponseWithoutAContextAdapterTrains) {
+  TinyModel m(0);
+  Batch b;
+  check_gradients(m, b, response_loss, "S-Flow without the adapter");
+  nn::AdamW adam(m.store);
+  std::vector<float> dtext;
+  const double before = response_loss(m, b, 99, dtext);
+  for (int step = 0; step < 150; ++step) {
+    m.store.zero_grad();
+    response_loss(m, b, 1000 + step, dtext);
+    nn::clip_grad_norm(m.store, 1.0);
+    adam.step(m.store, 2e-3f);
+  }
+  m.store.zero_grad();
+  EXPECT_LT(response_loss(m, b, 99, dtext), 0.7 * before);
 }
 
 TEST(FlowTrainTest, StepsLowerBothLossesOnAFixedBatch) {

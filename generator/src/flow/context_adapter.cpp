@@ -11,6 +11,24 @@ namespace {
 
 size_t rows(int B, int T) { return static_cast<size_t>(B) * T; }
 
+// y = Linear_out(EncoderStack(Linear_in(z) + token_pos)): (B, N, R) from a.z.
+void learned_summary(ContextAdapterActs& a, const nn::ParamStore& store, const ContextAdapter& net,
+                     int B, int N, nn::RunMode mode, nn::FlopCounter* flops) {
+  const int P = net.dims.latent_tokens, R = net.dims.latent_dim, C = net.dims.transformer.C;
+  a.tokens.resize(rows(B, N) * C);
+  nn::linear_apply(a.tokens.data(), a.z.data(), store, net.latent_in, B * N, flops);
+  const float* pos = store.value(net.token_pos);
+  for (size_t r = 0; r < rows(B, N); ++r) {  // the same (P, C) table for every person
+    float* row = &a.tokens[r * C];
+    const float* p = pos + (r % P) * C;
+    for (int c = 0; c < C; ++c) row[c] += p[c];
+  }
+  nn::encoder_stack_forward(a.stack, a.tokens.data(), a.lengths.data(), store, net.stack, B, N,
+                            mode, flops);
+  a.y.resize(rows(B, N) * R);
+  nn::linear_apply(a.y.data(), a.stack.out.data(), store, net.latent_out, B * N, flops);
+}
+
 }  // namespace
 
 ContextAdapter add_context_adapter(nn::ParamStore& store, const std::string& prefix,
@@ -18,6 +36,7 @@ ContextAdapter add_context_adapter(nn::ParamStore& store, const std::string& pre
   const int C = dims.transformer.C;
   ContextAdapter n;
   n.dims = dims;
+  if (dims.layers == 0) return n;  // no adapter: nothing to learn
   n.latent_in = nn::add_linear(store, prefix + ".latent_in", dims.latent_dim, C);
   n.token_pos =
       store.add(prefix + ".token_pos", {dims.latent_tokens, C}, nn::Init::normal(0.02f), false);
@@ -29,7 +48,7 @@ ContextAdapter add_context_adapter(nn::ParamStore& store, const std::string& pre
 void context_adapter_forward(ContextAdapterActs& a, const float* z, const int* persons, int B,
                              int M, const nn::ParamStore& store, const ContextAdapter& net,
                              nn::RunMode mode, nn::FlopCounter* flops) {
-  const int P = net.dims.latent_tokens, R = net.dims.latent_dim, C = net.dims.transformer.C;
+  const int P = net.dims.latent_tokens, R = net.dims.latent_dim;
   const int N = M * P;
   a.B = B;
   a.M = M;
@@ -40,18 +59,11 @@ void context_adapter_forward(ContextAdapterActs& a, const float* z, const int* p
     a.lengths[b] = persons[b] * P;
   }
   a.z.assign(z, z + rows(B, N) * R);
-  a.tokens.resize(rows(B, N) * C);
-  nn::linear_apply(a.tokens.data(), z, store, net.latent_in, B * N, flops);
-  const float* pos = store.value(net.token_pos);
-  for (size_t r = 0; r < rows(B, N); ++r) {  // the same (P, C) table for every person
-    float* row = &a.tokens[r * C];
-    const float* p = pos + (r % P) * C;
-    for (int c = 0; c < C; ++c) row[c] += p[c];
+  if (net.dims.layers == 0) {
+    a.y = a.z;
+  } else {
+    learned_summary(a, store, net, B, N, mode, flops);
   }
-  nn::encoder_stack_forward(a.stack, a.tokens.data(), a.lengths.data(), store, net.stack, B, N,
-                            mode, flops);
-  a.y.resize(rows(B, N) * R);
-  nn::linear_apply(a.y.data(), a.stack.out.data(), store, net.latent_out, B * N, flops);
   a.context.assign(rows(B, P) * R, 0.f);
   for (int b = 0; b < B; ++b) {
     const float inv = 1.f / static_cast<float>(persons[b]);
@@ -68,6 +80,7 @@ void context_adapter_backward(nn::ParamStore& store, ContextAdapterScratch& s,
                               const ContextAdapter& net) {
   const int P = net.dims.latent_tokens, R = net.dims.latent_dim, C = net.dims.transformer.C;
   const int B = a.B, N = a.M * P;
+  if (net.dims.layers == 0) return;  // no adapter: no parameters (the latents are constants)
   // context = mean over valid persons: padded persons' outputs get no gradient
   s.dy.assign(rows(B, N) * R, 0.f);
   for (int b = 0; b < B; ++b) {

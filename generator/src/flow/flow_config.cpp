@@ -87,7 +87,8 @@ FlowConfig flow_config_from_json(const json& j, const std::string& where) {
   c.response_text = text_from_json(r.at("response_text"), where + ": response_text");
   c.prior = transformer_from_json(r.at("prior"), where + ": prior", true);
   c.response = transformer_from_json(r.at("response"), where + ": response", true);
-  c.adapter = transformer_from_json(r.at("adapter"), where + ": adapter", false);
+  c.context_adapter = !r.at("adapter").is_null();  // null: the no-adapter ablation
+  if (c.context_adapter) c.adapter = transformer_from_json(r.at("adapter"), where + ": adapter", false);
   c.lambda_recon = r.number("lambda_recon", 0, 1e6);
   c.max_people = r.integer("max_people", 2, 1024);
   c.train = train_from_json(r.at("train"), where + ": train");
@@ -105,7 +106,7 @@ json flow_config_json(const FlowConfig& c) {
           {"response_text", text_json(c.response_text)},
           {"prior", transformer_json(c.prior)},
           {"response", transformer_json(c.response)},
-          {"adapter", transformer_json(c.adapter)},
+          {"adapter", c.context_adapter ? transformer_json(c.adapter) : json(nullptr)},
           {"lambda_recon", c.lambda_recon},
           {"max_people", c.max_people},
           {"train",
@@ -136,7 +137,8 @@ std::string flow_config_summary(const FlowConfig& c) {
     return "width " + std::to_string(t.width) + ", " + std::to_string(t.layers) + " layers";
   };
   return c.name + " (P-Flow " + net(c.prior) + ", " + std::to_string(c.stages) +
-         " stages; S-Flow " + net(c.response) + "; adapter " + net(c.adapter) + ")";
+         " stages; S-Flow " + net(c.response) + "; adapter " +
+         (c.context_adapter ? net(c.adapter) : std::string("none: the latents' mean")) + ")";
 }
 
 }  // namespace umf::flow

@@ -41,7 +41,7 @@ void add_networks(FlowModel& m) {
                    FlowKind::kResponse);
   ContextAdapterDims a;
   a.transformer = dims_of(c.adapter);
-  a.layers = c.adapter.layers;
+  a.layers = c.context_adapter ? c.adapter.layers : 0;
   a.latent_tokens = m.latent_tokens;
   a.latent_dim = m.latent_dim;
   m.response.adapter = add_context_adapter(m.response.store, "sflow.context", a);

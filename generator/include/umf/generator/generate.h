@@ -24,6 +24,7 @@ struct GenerateOptions {
   int people = 2;             // N, 1 .. the flows' max_people
   uint64_t seed = 1;
   double seconds = 0;         // duration; 0: the VAE's training window (its longest)
+  bool foot_lock = true;      // hold the feet still over their decoded contacts (foot_lock.h)
   flow::SamplerBudget budget;
 };
 
@@ -67,9 +68,11 @@ Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
                      GenerateStats* stats = nullptr);
 
 // The latents -> the scene (people's joints in W at the VAE's frame rate), `rows` feature rows
-// each (rows + 1 frames). One person at a time through `workspace` (reused between calls when
-// given: its buffers are then already sized).
+// each (rows + 1 frames), with the feet locked over their decoded contacts when `foot_lock`.
+// One person at a time through `workspace` (reused between calls when given: its buffers are
+// then already sized).
 Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
-                    int rows, nn::FlopCounter* flops = nullptr, vae::VaeActs* workspace = nullptr);
+                    int rows, bool foot_lock, nn::FlopCounter* flops = nullptr,
+                    vae::VaeActs* workspace = nullptr);
 
 }  // namespace umf::gen

@@ -10,6 +10,8 @@
 //   C_b    = mean over the m_b persons of y[b, person]                 (B, P, R)
 //
 // Persons enter without an index of their own: the summary is the same for any order of them.
+// With layers = 0 there is no adapter (the "no context adapter" ablation, a config's
+// "adapter": null): no tensors, y = z, so C_b is the plain mean of the persons' latents.
 // Parameter names under the prefix ("sflow.context."): latent_in, token_pos (P, C), stack.*,
 // latent_out.
 #pragma once
@@ -24,7 +26,7 @@ namespace umf::flow {
 
 struct ContextAdapterDims {
   nn::TransformerDims transformer{128, 4, 256, 0.1f};
-  int layers = 2;
+  int layers = 2;          // 0: no adapter, C = the mean of the latents
   int latent_tokens = 16;  // P
   int latent_dim = 32;     // R
 };

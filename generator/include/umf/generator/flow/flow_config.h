@@ -57,6 +57,7 @@ struct FlowConfig {
   TextHeadConfig prior_text, response_text;
   TransformerConfig prior, response;  // the P-Flow and S-Flow denoisers (SkipTransformers)
   TransformerConfig adapter{128, 2, 4, 256, 0.1f};  // the Context Adapter (a plain stack)
+  bool context_adapter = true;   // false ("adapter": null): the context is the latents' mean
   float lambda_recon = 1.f;      // S-Flow's context-path weight (0: no context path)
   int max_people = 16;           // persons per scene the sampler is sized for (>= 2)
   FlowTrainConfig train;
