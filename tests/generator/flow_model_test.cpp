@@ -9,6 +9,8 @@
 #include "../common/test_paths.h"
 #include "umf/generator/flow/flow_model.h"
 #include "umf/generator/generate.h"
+#include "umf/generator/vae/vae_config.h"
+#include "umf/generator/vae/vae_model.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
 
@@ -88,6 +90,17 @@ TEST(FlowModelTest, EveryBundledConfigReads) {
   // "adapter": null is written back as null
   EXPECT_TRUE(flow_config_json(no_adapter)["adapter"].is_null());
   EXPECT_EQ(flow_config_from_json(flow_config_json(no_adapter), "f.json"), no_adapter);
+}
+
+// The bundled model folder is what models/configs describes, and its flows belong to its VAE.
+TEST(FlowModelTest, BundledModelMatchesItsConfigs) {
+  const auto models = std::filesystem::path(UMF_SOURCE_DIR) / "models";
+  const vae::VaeModel v = vae::load_vae_model(models / "umf-small/vae.safetensors");
+  EXPECT_EQ(v.config, vae::read_vae_config(models / "configs/umf-small.json"));
+  const FlowModel f = load_flow_model(models / "umf-small/flows.safetensors");
+  EXPECT_EQ(f.config, read_flow_config(models / "configs/flows/umf-small.json"));
+  EXPECT_EQ(f.trained, "pflow+sflow");
+  EXPECT_EQ(f.vae_fingerprint, weights_fingerprint(v.store));
 }
 
 // The no-adapter ablation end to end: its file has no Context Adapter tensors, reads back, and

@@ -53,11 +53,11 @@ float sum_8(__m256 v) {
 using Vec = __m512;
 constexpr int kLanes = 16;
 constexpr int kRows = 2;
-constexpr int kCols = 12;  // 24 accumulators + 12 weight vectors of the 32 registers
+constexpr int kCols = 12;  // 2 x 12 beat 2 x 6, 4 x 6 and 3 x 8 on the VM (streaming weights)
 Vec vec_zero() { return _mm512_setzero_ps(); }
 Vec vec_load(const float* p) { return _mm512_loadu_ps(p); }
 Vec vec_fmadd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
-// (not _mm512_reduce_add_ps: GCC 12 warns falsely inside it, -Wmaybe-uninitialized)
+// (two halves through sum_8, as the AVX2 path sums)
 float vec_sum(Vec v) {
   const __m256 high = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1));
   return sum_8(_mm256_add_ps(_mm512_castps512_ps256(v), high));
