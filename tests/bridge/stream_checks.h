@@ -282,7 +282,10 @@ inline void check_stalled_subscriber(const Endpoints& e, const std::string& id) 
     probe.wait_for_header(id, 5s);
   }
   std::this_thread::sleep_for(200ms);
-  const Scene recorded = play_and_record(e, id, 100.0);  // every frame, in order
+  // every frame, in order, at 25x real time (750 frames/s): the server queues 100 messages per
+  // subscriber, 133 ms of slack for the healthy one when two test processes share the cores
+  // (at 100x, 33 ms, a CI run once saw it lose a frame while descheduled)
+  const Scene recorded = play_and_record(e, id, 25.0);
   EXPECT_GE(recorded.num_frames(), 1000);
   // now read what the stalled subscriber kept: far from everything
   int64_t kept = 0;
