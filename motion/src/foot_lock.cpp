@@ -79,12 +79,12 @@ std::vector<Eigen::Vector2d> foot_offsets(const Motion& m, int toe,
 // bone lengths of this frame kept, bending in the plane of the original knee).
 void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector2d& d) {
   const Eigen::Vector3d p_hip = m.joint_d(t, leg.hip), p_knee = m.joint_d(t, leg.knee);
-  Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle), p_toe = m.joint_d(t, leg.toe);
+  const Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle), p_toe = m.joint_d(t, leg.toe);
   const double thigh = (p_knee - p_hip).norm(), shin = (p_ankle - p_knee).norm();
   const double longest = thigh + shin - 1e-6, shortest = std::abs(thigh - shin) + 1e-6;
   if (thigh < 1e-9 || shin < 1e-9) return;  // degenerate leg: leave the frame
   // the largest part s of the shift that keeps the ankle within the leg's reach at its height
-  // (lifting the foot instead would make it float); bisection, the reach is convex in s
+  // (lifting the foot instead would make it float); bisection from s = 0, which is in reach
   const Eigen::Vector3d full(d.x(), d.y(), 0.0);
   const auto reach_at = [&](double s) { return (p_ankle + s * full - p_hip).norm(); };
   double s = 1.0;

@@ -23,16 +23,18 @@ using ArrayMap = Eigen::Map<Eigen::ArrayXf>;
 using ConstArrayMap = Eigen::Map<const Eigen::ArrayXf>;
 
 // Phi(x) = (1 + erf(x / sqrt 2)) / 2 for n elements, through Eigen's vectorised erf (within
-// 1e-6 of the double-precision value; std::erf, one element at a time, took 6 % of a sample).
+// 1e-6 of the double-precision value; std::erf, one element at a time, cost about a fifth of a
+// umf-release sample once the products were fast: docs/BENCHMARKS.md, Generation).
 void normal_cdf(float* out, const float* x, int n) {
   const ConstArrayMap x_a(x, n);
   ArrayMap(out, n) = 0.5f * (1.f + (x_a * kInvSqrt2).erf());
 }
 
-// Runs f(begin, count) over [0, n) in blocks, the blocks shared by the threads when n is large.
+// Runs f(begin, count) over [0, n) in blocks of at most kBlock, the blocks shared by the threads
+// when n is large.
+constexpr int kBlock = 4096;
 template <typename F>
 void for_blocks(int n, F f) {
-  constexpr int kBlock = 4096;
   const int blocks = (n + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static) if (run_parallel(n))
   for (int b = 0; b < blocks; ++b) f(b * kBlock, std::min(kBlock, n - b * kBlock));
@@ -56,7 +58,7 @@ void gelu_backward(float* dinp, const float* dout, const float* inp, int n) {
   assert(dinp != nullptr && dout != nullptr && inp != nullptr && n >= 0);
   for_blocks(n, [&](int begin, int count) {
     // out = x * Phi(x)  =>  dout/dx = Phi(x) + x * phi(x)
-    float cdf[4096];
+    float cdf[kBlock];
     normal_cdf(cdf, inp + begin, count);
     for (int i = 0; i < count; ++i) {
       const float x = inp[begin + i];

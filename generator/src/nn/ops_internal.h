@@ -24,13 +24,4 @@ inline size_t at(long row, long cols) { return static_cast<size_t>(row) * static
 // whatever the thread count: threads own column blocks, never rows.
 void column_sum_add(float* dst, const float* src, int N, int C);
 
-// linear_forward multiplies at most this many rows with its own kernel instead of Eigen's GEMM
-// (built with AVX-512 or AVX2 + FMA, C a multiple of the vector width). On the 2-core VM,
-// streaming weights as a sampler does (docs/BENCHMARKS.md, Engine): 2.6x Eigen at 14 rows, 1.6x
-// at 38, even at about 130.
-inline constexpr int kSmallRowsMax = 96;
-bool use_small_rows_kernel(int N, int C);
-// out[N, OC] = inp[N, C] @ w[OC, C]^T (no bias); only where use_small_rows_kernel(N, C).
-void linear_small_rows(float* out, const float* inp, const float* w, int N, int C, int OC);
-
 }  // namespace umf::nn::internal

@@ -102,7 +102,12 @@ void dot_column_block(float* out, const float* inp, const float* w, int N, int C
   for (; n < N; ++n) dot_block<1, Cols>(out + at(n, OC), inp + at(n, C), w, C, OC);
 }
 
-}  // namespace
+// linear_forward multiplies at most this many rows with this kernel instead of Eigen's GEMM
+// (C a multiple of the vector width). On the 2-core VM, streaming weights as a sampler does
+// (docs/BENCHMARKS.md, Engine): 2.6x Eigen at 14 rows, 1.6x at 38, even at about 130.
+constexpr int kSmallRowsMax = 96;
+
+bool use_small_rows_kernel(int N, int C) { return N <= kSmallRowsMax && C % kLanes == 0; }
 
 // out[N, OC] = inp[N, C] @ w[OC, C]^T; threads own blocks of output channels (whole rows of w).
 void linear_small_rows(float* out, const float* inp, const float* w, int N, int C, int OC) {
@@ -117,15 +122,8 @@ void linear_small_rows(float* out, const float* inp, const float* w, int N, int 
     dot_column_block<1>(out + o, inp, w + at(o, C), N, C, OC);
 }
 
-bool use_small_rows_kernel(int N, int C) { return N <= kSmallRowsMax && C % kLanes == 0; }
-
-#else
-
-void linear_small_rows(float*, const float*, const float*, int, int, int) {}
-bool use_small_rows_kernel(int, int) { return false; }
-
+}  // namespace
 #endif
-
 
 }  // namespace internal
 
@@ -137,11 +135,12 @@ void linear_forward(float* out, const float* inp, const float* w, const float* b
   assert(out != nullptr && inp != nullptr && w != nullptr && N >= 0 && C > 0 && OC > 0);
   MapRM out_m(out, N, OC);
   // out = inp @ w^T
-  if (internal::use_small_rows_kernel(N, C)) {
+#if UMF_SMALL_ROWS_KERNEL
+  if (internal::use_small_rows_kernel(N, C))
     internal::linear_small_rows(out, inp, w, N, C, OC);
-  } else {
+  else
+#endif
     out_m.noalias() = MapConstRM(inp, N, C) * MapConstRM(w, OC, C).transpose();
-  }
   // out += b (broadcast over rows)
   if (b != nullptr) {
     const Eigen::Map<const Eigen::RowVectorXf> b_v(b, OC);
