@@ -68,6 +68,14 @@ TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   j["train"]["epochs"] = 7;
   EXPECT_EQ(flow_config_from_json(j, "f.json").train.response_epochs, 7);
   j = flow_config_json(c);
+  j["train"].erase("ema");  // optional: no average, the last weights are the model
+  EXPECT_EQ(flow_config_from_json(j, "f.json").train.ema, 0.f);
+  j["train"]["ema"] = 0.999;
+  EXPECT_EQ(flow_config_from_json(j, "f.json").train.ema, 0.999f);
+  j["train"]["ema"] = 1.0;  // an average that never moves off the initial weights
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("f.json: train: key 'ema'"),
+            std::string::npos);
+  j = flow_config_json(c);
   j["sampling"]["prior_steps"] = 1;
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("fewer than the 2 pyramid"),
             std::string::npos);

@@ -13,6 +13,7 @@
 #include "umf/generator/data/corpus_io.h"
 #include "umf/generator/flow/flow_trainer.h"
 #include "umf/generator/generate.h"
+#include "umf/generator/nn/safetensors.h"
 #include "umf/generator/text/vocab.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/error.h"
@@ -233,6 +234,52 @@ TEST(GenerateTest, ResumedFlowTrainingEqualsAnUninterruptedRun) {
   // the same run again without --resume is refused: it would overwrite the checkpoint
   o.resume = false;
   EXPECT_THROW(flow::train_flow(o), Error);
+}
+
+// With train.ema the model file holds the average, the checkpoint both the last weights and the
+// average, and a resumed run still equals an uninterrupted one.
+TEST(GenerateTest, FlowTrainingWithAnEmaSavesTheAverageAndResumesExactly) {
+  const ToyModel& m = toy_model();
+  flow::FlowTrainOptions o;
+  o.stage = flow::FlowStage::kPrior;
+  o.data = m.dir / "corpus";
+  o.vae = m.dir / "vae.safetensors";
+  o.vocab = m.dir / "toy.vocab";
+  o.config = toy_flow_config();
+  o.config.train.epochs = 4;
+  o.config.train.ema = 0.9f;
+  o.out = m.dir / "ema_whole";
+  EXPECT_TRUE(flow::train_flow(o).complete);
+  o.out = m.dir / "ema_chunks";
+  o.max_minutes = 1e-9;
+  EXPECT_FALSE(flow::train_flow(o).complete);
+  o.resume = true;
+  o.max_minutes = 0;
+  EXPECT_EQ(flow::train_flow(o).epochs_done, 4);
+
+  const auto weights = [](const flow::FlowModel& f) {
+    return std::vector<float>(f.prior.store.values(),
+                              f.prior.store.values() + f.prior.store.buffer_numel());
+  };
+  const flow::FlowModel whole = flow::load_flow_model(m.dir / "ema_whole" / "flows.safetensors");
+  EXPECT_EQ(whole.config.train.ema, 0.9f);
+  EXPECT_EQ(weights(whole),
+            weights(flow::load_flow_model(m.dir / "ema_chunks" / "flows.safetensors")));
+  // the checkpoint's own weights are the last step's, its "ema." tensors the file's
+  const nn::SafetensorsFile checkpoint =
+      nn::safetensors_read(m.dir / "ema_whole" / "checkpoint.safetensors");
+  const nn::ParamStore& store = whole.prior.store;
+  int differing = 0;
+  for (int i = 0; i < store.size(); ++i) {
+    const nn::SafetensorsEntry* last = checkpoint.find(store.name(i));
+    const nn::SafetensorsEntry* average = checkpoint.find("ema." + store.name(i));
+    ASSERT_NE(last, nullptr) << store.name(i);
+    ASSERT_NE(average, nullptr) << store.name(i);
+    const std::vector<float> file(store.value(i), store.value(i) + store.numel(i));
+    EXPECT_EQ(checkpoint.read(*average), file) << store.name(i);
+    differing += checkpoint.read(*last) != file;
+  }
+  EXPECT_GT(differing, store.size() / 2);
 }
 
 }  // namespace

@@ -50,7 +50,7 @@ json text_json(const TextHeadConfig& t) {
 
 FlowTrainConfig train_from_json(const json& j, const std::string& where) {
   const JsonReader r(j, where, {"batch", "lr", "weight_decay", "epochs", "response_epochs",
-                                "grad_clip", "warmup_steps", "text_drop", "seed"});
+                                "grad_clip", "warmup_steps", "text_drop", "ema", "seed"});
   FlowTrainConfig t;
   t.batch = r.integer("batch", 1, 65536);
   t.lr = r.number("lr", 1e-8, 1);
@@ -60,6 +60,7 @@ FlowTrainConfig train_from_json(const json& j, const std::string& where) {
   t.grad_clip = r.number("grad_clip", 1e-6, 1e6);
   t.warmup_steps = r.integer("warmup_steps", 0, 100000000);
   t.text_drop = r.number("text_drop", 0, 1);
+  if (r.has("ema")) t.ema = r.number("ema", 0, 0.999999);
   t.seed = r.unsigned64("seed");
   return t;
 }
@@ -118,6 +119,7 @@ json flow_config_json(const FlowConfig& c) {
             {"grad_clip", c.train.grad_clip},
             {"warmup_steps", c.train.warmup_steps},
             {"text_drop", c.train.text_drop},
+            {"ema", c.train.ema},
             {"seed", c.train.seed}}},
           {"sampling",
            {{"prior_steps", c.sampling.prior_steps},

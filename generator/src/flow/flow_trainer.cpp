@@ -227,9 +227,12 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
   nn::ParamStore& store = loss.store();
   const FlowTrainConfig& tc = o.config.train;
   nn::AdamW adamw(store, nn::AdamWConfig{tc.lr, 0.9f, 0.999f, 1e-8f, tc.weight_decay});
+  std::optional<nn::Ema> ema;
+  if (tc.ema > 0) ema.emplace(store, tc.ema);
+  nn::Ema* ema_or_null = ema ? &*ema : nullptr;
   int first_epoch = 0;
   if (resumed) {
-    const auto metadata = nn::load_training_state(*resumed, store, adamw, nullptr);
+    const auto metadata = nn::load_training_state(*resumed, store, adamw, ema_or_null);
     first_epoch = std::stoi(metadata.at("epoch"));
     trim_log(log, first_epoch);
     resumed.reset();
@@ -275,6 +278,7 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
                                                std::to_string(step + 1) +
                                                " (lower the learning rate?)");
       adamw.step(store, nn::cosine_lr(schedule, step));
+      if (ema) ema->update(store);
       report.loss += l.total;
       report.reaction += l.reaction;
       report.context += l.context;
@@ -290,6 +294,8 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
     report.reaction /= static_cast<double>(std::max<int64_t>(steps, 1));
     report.context /= static_cast<double>(std::max<int64_t>(steps, 1));
     report.grad_norm = grad_norms / static_cast<double>(std::max<int64_t>(steps, 1));
+    // validation and the model file see the weights the file keeps: the EMA when there is one
+    if (ema) ema->swap(store);
     if (!val_items.empty()) {
       // the same draws every epoch, so the numbers compare; gradients are discarded
       nn::Rng rng = nn::stream(tc.seed, kValStream, 0);
@@ -308,10 +314,12 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
     report.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
 
+    save_flow_model(o.out / "flows.safetensors", model);
+    if (ema) ema->swap(store);
     std::map<std::string, std::string> metadata = flow_metadata(model);
     metadata["stage"] = name;
     metadata["epoch"] = std::to_string(report.epoch);
-    nn::save_training_state(checkpoint, store, adamw, nullptr, metadata);
+    nn::save_training_state(checkpoint, store, adamw, ema_or_null, metadata);
     append_log_line(log, {{"epoch", report.epoch},
                           {"step", report.step},
                           {"lr", report.lr},
@@ -321,7 +329,6 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
                           {"grad_norm", report.grad_norm},
                           {"val_loss", report.val_loss},
                           {"seconds", report.seconds}});
-    save_flow_model(o.out / "flows.safetensors", model);
     result.epochs_done = report.epoch;
     result.val_loss = report.val_loss;
     if (callbacks.on_epoch) callbacks.on_epoch(report);

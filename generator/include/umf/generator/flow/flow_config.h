@@ -39,6 +39,8 @@ struct FlowTrainConfig {
   float grad_clip = 1.f;
   int warmup_steps = 100;
   float text_drop = 0.1f;   // classifier-free guidance: the text is replaced by "" this often
+  float ema = 0.f;          // the model file keeps an EMA of the weights with this decay per
+                            // step (0: the last step's weights; JSON: optional, default 0)
   uint64_t seed = 1;
   bool operator==(const FlowTrainConfig&) const = default;
 };

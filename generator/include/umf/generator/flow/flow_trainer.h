@@ -9,9 +9,14 @@
 // sees the m persons before it. Captions: one drawn per sample, replaced by "" with probability
 // train.text_drop (classifier-free guidance).
 //
-// Files in `out`: checkpoint.safetensors (the trained stage's weights and AdamW moments),
+// With train.ema > 0 the trainer also keeps an exponential moving average of the trained stage's
+// weights (updated after every step); the validation loss and flows.safetensors use the average,
+// the checkpoint holds both (a flow model's last steps wander around the minimum the average sits
+// in, and samples from the average are cleaner).
+//
+// Files in `out`: checkpoint.safetensors (the trained stage's weights, AdamW moments and EMA),
 // log.jsonl (one line per epoch), config.json, flows.safetensors (both flows: the trained stage's
-// latest weights, and P-Flow's from `prior_flows` for S-Flow).
+// latest weights or their EMA, and P-Flow's from `prior_flows` for S-Flow).
 #pragma once
 
 #include <cstdint>
