@@ -10,6 +10,7 @@
 #include "fixtures.h"
 #include "test_paths.h"
 #include "umf/generator/corpus/build.h"
+#include "umf/generator/nn/safetensors.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/io.h"
 
@@ -341,6 +342,12 @@ TEST(VaeTest, ConfigJsonIsStrict) {
   EXPECT_NE(error_of([&] { vae_config_from_json(j, "c.json"); }).find("latent_dim must equal width"),
             std::string::npos);
   j = vae_config_json(c);
+  j["train"].erase("ema");  // optional: no average, the last weights are the model
+  EXPECT_EQ(vae_config_from_json(j, "c.json").train.ema, 0.f);
+  j["train"]["ema"] = 1.0;
+  EXPECT_NE(error_of([&] { vae_config_from_json(j, "c.json"); }).find("c.json: train: key 'ema'"),
+            std::string::npos);
+  j = vae_config_json(c);
   j["train"].erase("seed");
   EXPECT_EQ(error_of([&] { vae_config_from_json(j, "c.json"); }),
             "c.json: train: missing key 'seed'");
@@ -395,6 +402,53 @@ TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
   o.config.width = 64;
   EXPECT_NE(error_of([&] { train_vae(o); }).find("resume with the same config"),
             std::string::npos);
+}
+
+// With train.ema the model file holds the average (the checkpoint's "ema." tensors), the
+// checkpoint also the last step's weights, and a resumed run still equals an uninterrupted one.
+TEST(VaeTest, TrainingWithAnEmaSavesTheAverageAndResumesExactly) {
+  const auto dir = test::scratch_dir();
+  corpus::CorpusBuildOptions corpus;
+  corpus.out = dir / "corpus";
+  corpus.clips = 6;
+  corpus.seed = 4;
+  corpus.max_people = 2;
+  corpus.threads = 1;
+  corpus::corpus_build(corpus);
+
+  VaeTrainOptions o;
+  o.data = dir / "corpus";
+  o.config = tiny_config();
+  o.config.train.epochs = 2;
+  o.config.train.ema = 0.9f;
+  o.eval_sequences = 0;
+  o.out = dir / "straight";
+  EXPECT_TRUE(train_vae(o).complete);
+  o.out = dir / "chunked";
+  o.max_minutes = 1e-9;
+  EXPECT_EQ(train_vae(o).epochs_done, 1);
+  o.resume = true;
+  o.max_minutes = 0;
+  EXPECT_TRUE(train_vae(o).complete);
+  EXPECT_EQ(test::slurp(dir / "chunked" / "vae.safetensors"),
+            test::slurp(dir / "straight" / "vae.safetensors"));
+
+  const VaeModel model = load_vae_model(dir / "straight" / "vae.safetensors");
+  EXPECT_EQ(model.config.train.ema, 0.9f);
+  const nn::SafetensorsFile checkpoint =
+      nn::safetensors_read(dir / "straight" / "checkpoint.safetensors");
+  int differing = 0;
+  for (int i = 0; i < model.store.size(); ++i) {
+    const nn::SafetensorsEntry* last = checkpoint.find(model.store.name(i));
+    const nn::SafetensorsEntry* average = checkpoint.find("ema." + model.store.name(i));
+    ASSERT_NE(last, nullptr) << model.store.name(i);
+    ASSERT_NE(average, nullptr) << model.store.name(i);
+    const std::vector<float> file(model.store.value(i),
+                                  model.store.value(i) + model.store.numel(i));
+    EXPECT_EQ(checkpoint.read(*average), file) << model.store.name(i);
+    differing += checkpoint.read(*last) != file;
+  }
+  EXPECT_GT(differing, model.store.size() / 2);
 }
 
 }  // namespace

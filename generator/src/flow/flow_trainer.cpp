@@ -314,8 +314,10 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
     report.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
 
-    save_flow_model(o.out / "flows.safetensors", model);
     if (ema) ema->swap(store);
+
+    // checkpoint first, then the log line and the model: a crash in between loses nothing the
+    // resumed run would not redo
     std::map<std::string, std::string> metadata = flow_metadata(model);
     metadata["stage"] = name;
     metadata["epoch"] = std::to_string(report.epoch);
@@ -329,6 +331,9 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
                           {"grad_norm", report.grad_norm},
                           {"val_loss", report.val_loss},
                           {"seconds", report.seconds}});
+    if (ema) ema->swap(store);
+    save_flow_model(o.out / "flows.safetensors", model);
+    if (ema) ema->swap(store);
     result.epochs_done = report.epoch;
     result.val_loss = report.val_loss;
     if (callbacks.on_epoch) callbacks.on_epoch(report);

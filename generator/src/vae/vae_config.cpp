@@ -29,7 +29,7 @@ VaeLossWeights loss_from_json(const json& j, const std::string& where) {
 VaeTrainConfig train_from_json(const json& j, const std::string& where) {
   const JsonReader r(j, where + ": train",
                  {"batch", "lr", "weight_decay", "epochs", "grad_clip", "warmup_steps",
-                  "crop_frames", "noise_warmup_steps", "seed"});
+                  "crop_frames", "noise_warmup_steps", "ema", "seed"});
   VaeTrainConfig t;
   t.batch = r.integer("batch", 1, 4096);
   t.lr = r.number("lr", 1e-8, 1);
@@ -39,6 +39,7 @@ VaeTrainConfig train_from_json(const json& j, const std::string& where) {
   t.warmup_steps = r.integer("warmup_steps", 0, 10000000);
   t.crop_frames = r.integer("crop_frames", 2, 100000);
   t.noise_warmup_steps = r.integer("noise_warmup_steps", 0, 100000000);
+  if (r.has("ema")) t.ema = r.number("ema", 0, 0.999999);
   t.seed = r.unsigned64("seed");
   return t;
 }
@@ -111,6 +112,7 @@ json vae_config_json(const VaeConfig& c) {
             {"warmup_steps", c.train.warmup_steps},
             {"crop_frames", c.train.crop_frames},
             {"noise_warmup_steps", c.train.noise_warmup_steps},
+            {"ema", c.train.ema},
             {"seed", c.train.seed}}}};
 }
 

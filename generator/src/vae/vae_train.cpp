@@ -298,9 +298,12 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
                                : window_feature_stats(train, config);
   VaeModel model = make_vae_model(config, std::move(stats), true);
   VaeTrainer trainer(model);
+  std::optional<nn::Ema> ema;
+  if (config.train.ema > 0) ema.emplace(model.store, config.train.ema);
+  nn::Ema* ema_or_null = ema ? &*ema : nullptr;
   if (resumed) {
     const auto metadata =
-        nn::load_training_state(*resumed, model.store, trainer.optimiser(), nullptr);
+        nn::load_training_state(*resumed, model.store, trainer.optimiser(), ema_or_null);
     first_epoch = std::stoi(metadata.at("epoch"));
     trim_log(log, first_epoch);
     resumed.reset();  // the file's bytes are not needed while training
@@ -340,6 +343,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
       const int warmup = config.train.noise_warmup_steps;
       const float noise = warmup > 0 ? std::min(1.f, static_cast<float>(step) / warmup) : 1.f;
       const VaeLossTerms loss = trainer.step(batch, nn::cosine_lr(schedule, step), rng, noise);
+      if (ema) ema->update(model.store);
       add_into(sum, loss);
       grad_norm_sum += trainer.last_grad_norm();
       if (callbacks.on_step) callbacks.on_step(epoch, steps + 1, batches_per_epoch, loss.total);
@@ -351,7 +355,10 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
     report.lr = nn::cosine_lr(schedule, report.step);
     report.loss = divided(sum, static_cast<double>(steps));
     report.grad_norm = grad_norm_sum / std::max<int64_t>(steps, 1);
+    // validation and the model file see the weights the file keeps: the EMA when there is one
+    if (ema) ema->swap(model.store);
     if (val) report.val_mpjpe_mm = evaluate_vae(model, *val, o.eval_sequences).mean_mm();
+    if (ema) ema->swap(model.store);
     report.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
 
@@ -359,7 +366,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
     // resumed run would not redo
     std::map<std::string, std::string> metadata = vae_metadata(model);
     metadata["epoch"] = std::to_string(report.epoch);
-    nn::save_training_state(checkpoint, model.store, trainer.optimiser(), nullptr, metadata);
+    nn::save_training_state(checkpoint, model.store, trainer.optimiser(), ema_or_null, metadata);
     append_log_line(log, {{"epoch", report.epoch},
                      {"step", report.step},
                      {"lr", report.lr},
@@ -367,9 +374,11 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
                      {"grad_norm", report.grad_norm},
                      {"val_mpjpe_mm", report.val_mpjpe_mm},
                      {"seconds", report.seconds}});
+    if (ema) ema->swap(model.store);
     save_vae_model(o.out / "vae.safetensors", model,
                    {{"epoch", std::to_string(report.epoch)},
                     {"val_mpjpe_mm", std::to_string(report.val_mpjpe_mm)}});
+    if (ema) ema->swap(model.store);
     result.epochs_done = report.epoch;
     result.val_mpjpe_mm = report.val_mpjpe_mm;
     if (callbacks.on_epoch) callbacks.on_epoch(report);

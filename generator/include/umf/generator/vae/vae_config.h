@@ -40,6 +40,8 @@ struct VaeTrainConfig {
   int crop_frames = 120;      // random crops of at most this many feature rows (speed)
   int noise_warmup_steps = 0; // the latent noise grows linearly from 0 to 1 over these steps:
                               // the decoder learns to read the latent before noise can hide it
+  float ema = 0.f;             // the model file keeps an EMA of the weights with this decay per
+                              // step (0: the last step's weights; JSON: optional, default 0)
   uint64_t seed = 1;
   bool operator==(const VaeTrainConfig&) const = default;
 };
