@@ -36,7 +36,6 @@ SizedModel random_model(const std::string& name, int word_dim) {
                                   vc.latent_tokens, vc.latent_dim, word_dim,
                                   flow::weights_fingerprint(m.vae.store), false);
   m.flows.trained = "pflow+sflow";
-  flow::make_half_weights(m.flows);  // as umf generate loads a model (both schedules read them)
   return m;
 }
 

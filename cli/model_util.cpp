@@ -15,7 +15,6 @@ std::unique_ptr<const LoadedModel> load_model(const std::filesystem::path& dir,
   m->dir = dir.empty() ? bundled_model_dir() : dir;
   m->vae = vae::load_vae_model(m->dir / kVaeFile);
   m->flows = flow::load_flow_model(m->dir / kFlowsFile);
-  flow::make_half_weights(m->flows);  // sampling streams half the bytes (flow_model.h)
   m->vocab = text::Vocab::load(vocab_path(vocab));
   m->generator.emplace(m->vae, m->flows, m->vocab);
   return m;
@@ -37,7 +36,6 @@ Scene generate_with(const LoadedModel& m, const gen::GenerateOptions& o, gen::Ge
       {"foot_lock", o.foot_lock},
       {"vae", vae::vae_config_summary(m.vae.config)},
       {"flows", flow::flow_config_summary(m.flows.config)},
-      {"flow_weights", flow::has_half_weights(m.flows) ? "binary16" : "float32"},
       {"prior_evaluations", s.counts.prior_evaluations},
       {"response_evaluations", s.counts.response_evaluations},
       {"gflop", s.flops / 1e9}};

@@ -3,8 +3,6 @@
 // another VAE's flows, a damaged file).
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <cmath>
 #include <filesystem>
 
 #include "../common/errors.h"
@@ -140,39 +138,6 @@ TEST(FlowModelTest, ModelWithoutAContextAdapterSavesLoadsAndSamples) {
   for (const auto& z : people)
     for (float v : z) ASSERT_TRUE(std::isfinite(v));
   EXPECT_EQ(sample(back), sample(m));
-}
-
-// Sampling with binary16 copies of the weights (as umf generate loads a model): deterministic,
-// and within the weights' rounding of sampling with the floats.
-TEST(FlowModelTest, HalfWeightsSampleCloseToTheFloatWeights) {
-  const text::Vocab vocab = tiny_vocab();
-  FlowModel m = make_flow_model(tiny_config(), 16, 4, vocab.dim(), "0123abcd", false);
-  m.trained = "pflow+sflow";
-  const auto sample = [&] {
-    const TextCondition text = encode_condition(m, vocab, "a person walks forward");
-    SamplerBudget budget;
-    budget.prior_steps = 6;
-    budget.response_steps = 3;
-    nn::Rng rng(7);
-    return sample_people(flow_nets(m), text, 3, budget, rng);
-  };
-  const auto floats = sample();
-  EXPECT_FALSE(has_half_weights(m));
-  make_half_weights(m);
-  EXPECT_TRUE(has_half_weights(m));
-  const auto halves = sample();
-  EXPECT_EQ(sample(), halves);
-  ASSERT_EQ(halves.size(), floats.size());
-  double diff = 0, scale = 0;
-  for (size_t p = 0; p < floats.size(); ++p)
-    for (size_t i = 0; i < floats[p].size(); ++i) {
-      diff = std::max(diff, std::fabs(double(halves[p][i]) - floats[p][i]));
-      scale = std::max(scale, std::fabs(double(floats[p][i])));
-    }
-#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__F16C__))
-  EXPECT_GT(diff, 0.0);  // the copies were read
-#endif
-  EXPECT_LT(diff, 1e-2 * scale);
 }
 
 TEST(FlowModelTest, FileRoundTripsBitForBitAndRefusesMismatches) {

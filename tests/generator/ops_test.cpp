@@ -12,7 +12,6 @@
 
 #include "gradcheck.h"
 #include "umf/generator/nn/attention.h"
-#include "umf/generator/nn/half.h"
 #include "umf/generator/nn/ops.h"
 #include "umf/generator/nn/rng.h"
 
@@ -475,41 +474,6 @@ TEST(OpsTest, LinearSmallRowsMatchesNaive) {
         nn::linear_forward(out.data(), x.data(), w.data(), b.data(), N, C, OC);
         nn::linear_forward_naive(out_ref.data(), x.data(), w.data(), b.data(), N, C, OC);
         EXPECT_LE(rel_diff(out, out_ref), kNaiveTolerance) << N << "x" << C << "x" << OC;
-      }
-    }
-  }
-}
-
-// With binary16 copies of the weights, the few-row kernel computes the product of the rounded
-// weights (as exactly as with floats); where it does not apply, the float weights are used.
-TEST(OpsTest, LinearWithHalfWeightsMultipliesTheRoundedWeights) {
-#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__F16C__))
-  EXPECT_TRUE(nn::linear_reads_half_weights(14, 512));
-#endif
-  EXPECT_FALSE(nn::linear_reads_half_weights(97, 512));
-  for (const int N : {1, 3, 14, 38, 96, 97}) {
-    for (const int C : {16, 24, 512}) {
-      for (const int OC : {5, 12, 25}) {
-        Rng rng(static_cast<uint64_t>(N * 1000 + C * 10 + OC));
-        const Vec x = randn(rng, N * C), w = randn(rng, OC * C, 0.2f), b = randn(rng, OC);
-        std::vector<uint16_t> w_half(w.size());
-        Vec w_rounded(w.size());
-        for (size_t i = 0; i < w.size(); ++i) {
-          w_half[i] = nn::float_to_half(w[i]);
-          w_rounded[i] = nn::half_to_float(w_half[i]);
-        }
-        const bool half = nn::linear_reads_half_weights(N, C);
-        Vec out(N * OC), out_ref(N * OC);
-        nn::linear_forward(out.data(), x.data(), w.data(), b.data(), N, C, OC, w_half.data());
-        nn::linear_forward_naive(out_ref.data(), x.data(), half ? w_rounded.data() : w.data(),
-                                 b.data(), N, C, OC);
-        EXPECT_LE(rel_diff(out, out_ref), kNaiveTolerance) << N << "x" << C << "x" << OC;
-        if (half) {  // and the rounding shows: not the float product, but close to it
-          Vec out_f32(N * OC);
-          nn::linear_forward(out_f32.data(), x.data(), w.data(), b.data(), N, C, OC);
-          EXPECT_NE(out, out_f32) << N << "x" << C << "x" << OC;
-          EXPECT_LE(rel_diff(out, out_f32), 1e-3) << N << "x" << C << "x" << OC;
-        }
       }
     }
   }

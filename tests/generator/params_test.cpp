@@ -8,7 +8,6 @@
 #include <string>
 #include <vector>
 
-#include "umf/generator/nn/half.h"
 #include "umf/generator/nn/params.h"
 #include "umf/generator/nn/rng.h"
 #include "umf/motion/error.h"
@@ -123,37 +122,6 @@ TEST(ParamsTest, InferenceStoreHasNoGradients) {
   EXPECT_FALSE(s.has_grads());
   EXPECT_EQ(s.grads(), nullptr);
   EXPECT_NE(s.values(), nullptr);
-}
-
-TEST(ParamsTest, HalfWeightsCopyMatricesThatFitBinary16) {
-  ParamStore s;
-  const int w = s.add("w", {3, 4}, Init::xavier_uniform());
-  const int b = s.add("b", {3}, Init::ones());
-  const int big = s.add("big", {2, 2}, Init::zeros());
-  EXPECT_NE(error_of([&] { s.make_half_weights(); }).find("before allocate"), std::string::npos);
-  s.allocate(false);
-  Rng rng(3);
-  s.initialise(rng);
-  s.value(big)[3] = 70000.f;  // beyond binary16's 65504: that tensor keeps its floats only
-  EXPECT_FALSE(s.has_half_weights());
-  EXPECT_EQ(s.half_value(w), nullptr);
-  s.make_half_weights();
-  EXPECT_TRUE(s.has_half_weights());
-  ASSERT_NE(s.half_value(w), nullptr);
-  for (int k = 0; k < 12; ++k) {
-    EXPECT_EQ(s.half_value(w)[k], float_to_half(s.value(w)[k])) << k;
-    EXPECT_NEAR(half_to_float(s.half_value(w)[k]), s.value(w)[k], std::fabs(s.value(w)[k]) / 2048);
-  }
-  EXPECT_EQ(s.half_value(b), nullptr);    // vectors are not copied
-  EXPECT_EQ(s.half_value(big), nullptr);  // out of range
-  // a snapshot: made again, it follows the values
-  s.value(w)[0] = 0.5f;
-  EXPECT_NE(half_to_float(s.half_value(w)[0]), 0.5f);
-  s.make_half_weights();
-  EXPECT_EQ(half_to_float(s.half_value(w)[0]), 0.5f);
-  s.drop_half_weights();
-  EXPECT_FALSE(s.has_half_weights());
-  EXPECT_EQ(s.half_value(w), nullptr);
 }
 
 TEST(ParamsTest, EmptyStoreAllocates) {

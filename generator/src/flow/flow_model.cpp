@@ -169,15 +169,6 @@ FlowNets flow_nets(const FlowModel& m) {
   return nets;
 }
 
-void make_half_weights(FlowModel& m) {
-  m.prior.store.make_half_weights();
-  m.response.store.make_half_weights();
-}
-
-bool has_half_weights(const FlowModel& m) {
-  return m.prior.store.has_half_weights() && m.response.store.has_half_weights();
-}
-
 TextCondition encode_condition(const FlowModel& m, const text::Vocab& vocab,
                                const std::string& prompt) {
   if (vocab.dim() != m.word_dim)

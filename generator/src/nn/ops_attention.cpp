@@ -137,8 +137,7 @@ struct HeadView {
 void attention_forward(float* out, AttentionCache& cache, const float* query_in,
                        const float* kv_in, const int* kv_lengths, const float* in_proj_w,
                        const float* in_proj_b, const float* out_proj_w, const float* out_proj_b,
-                       int B, int Tq, int Tk, int C, int H, float dropout_p, Rng* rng,
-                       const uint16_t* in_proj_w_half, const uint16_t* out_proj_w_half) {
+                       int B, int Tq, int Tk, int C, int H, float dropout_p, Rng* rng) {
   check_arguments(query_in, kv_in, in_proj_w, out_proj_w, B, Tq, Tk, C, H);
   assert(out != nullptr && dropout_p >= 0.f && dropout_p < 1.f);
   const bool dropout = rng != nullptr && dropout_p > 0.f;
@@ -149,12 +148,11 @@ void attention_forward(float* out, AttentionCache& cache, const float* query_in,
   const size_t CC = at(C, C);
 
   // q = query_in @ Wq^T + bq, k = kv_in @ Wk^T + bk, v = kv_in @ Wv^T + bv
-  const auto half_part = [&](int k) { return in_proj_w_half ? in_proj_w_half + k * CC : nullptr; };
-  linear_forward(cache.q.data(), query_in, in_proj_w, in_proj_b, B * Tq, C, C, half_part(0));
+  linear_forward(cache.q.data(), query_in, in_proj_w, in_proj_b, B * Tq, C, C);
   linear_forward(cache.k.data(), kv_in, in_proj_w + CC, in_proj_b ? in_proj_b + C : nullptr,
-                 B * Tk, C, C, half_part(1));
+                 B * Tk, C, C);
   linear_forward(cache.v.data(), kv_in, in_proj_w + 2 * CC, in_proj_b ? in_proj_b + 2 * C : nullptr,
-                 B * Tk, C, C, half_part(2));
+                 B * Tk, C, C);
 
   const uint64_t seed = dropout ? rng->next_u64() : 0;
   // heads in parallel; Eigen runs single-threaded inside the parallel region
@@ -185,7 +183,7 @@ void attention_forward(float* out, AttentionCache& cache, const float* query_in,
   }
 
   // out = ctx @ out_proj_w^T + out_proj_b
-  linear_forward(out, cache.ctx.data(), out_proj_w, out_proj_b, B * Tq, C, C, out_proj_w_half);
+  linear_forward(out, cache.ctx.data(), out_proj_w, out_proj_b, B * Tq, C, C);
 }
 
 void attention_backward(float* dquery_in, float* dkv_in, float* din_proj_w, float* din_proj_b,

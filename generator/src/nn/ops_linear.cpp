@@ -3,7 +3,7 @@
 // Dimensions: N = rows (B*T), C = input channels, OC = output channels.
 #include <cassert>
 
-#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__) && defined(__F16C__))
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #include <immintrin.h>
 #define UMF_SMALL_ROWS_KERNEL 1
 #endif
@@ -41,9 +41,7 @@ namespace {
 // memory traffic as the product itself, and splits the rows (not the columns) across threads.
 // This kernel reads every weight once, straight from its row-major layout: out[n, o] is the
 // dot product of inp row n with w row o, kRows x kCols of them at a time in vector registers
-// (kCols weight rows stay in L1 while every block of input rows passes them). The weights may
-// be binary16 copies (ParamStore::make_half_weights), widened to float as they are loaded: the
-// few-row products of sampling stream weights from memory, and half the bytes is half the time.
+// (kCols weight rows stay in L1 while every block of input rows passes them).
 float sum_8(__m256 v) {
   __m128 sum = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
   sum = _mm_hadd_ps(sum, sum);
@@ -58,9 +56,6 @@ constexpr int kRows = 2;
 constexpr int kCols = 12;  // 2 x 12 beat 2 x 6, 4 x 6 and 3 x 8 on the VM (streaming weights)
 Vec vec_zero() { return _mm512_setzero_ps(); }
 Vec vec_load(const float* p) { return _mm512_loadu_ps(p); }
-Vec vec_load(const uint16_t* p) {
-  return _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
-}
 Vec vec_fmadd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
 // (two halves through sum_8, as the AVX2 path sums)
 float vec_sum(Vec v) {
@@ -74,18 +69,15 @@ constexpr int kRows = 2;
 constexpr int kCols = 6;  // 12 accumulators + 6 weight vectors of the 16 registers
 Vec vec_zero() { return _mm256_setzero_ps(); }
 Vec vec_load(const float* p) { return _mm256_loadu_ps(p); }
-Vec vec_load(const uint16_t* p) {
-  return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-}
 Vec vec_fmadd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
 float vec_sum(Vec v) { return sum_8(v); }
 #endif
 
-// out[R, Cols] (row stride OC) = inp[R, C] (row stride C) @ w[Cols, C]^T; C % kLanes == 0;
-// W = float or uint16_t (binary16). Each output accumulates over c in the same order whatever R
-// and Cols are, so a row's result does not depend on how many rows are multiplied with it.
-template <int R, int Cols, typename W>
-void dot_block(float* out, const float* inp, const W* w, int C, int OC) {
+// out[R, Cols] (row stride OC) = inp[R, C] (row stride C) @ w[Cols, C]^T; C % kLanes == 0.
+// Each output accumulates over c in the same order whatever R and Cols are, so a row's result
+// does not depend on how many rows are multiplied with it.
+template <int R, int Cols>
+void dot_block(float* out, const float* inp, const float* w, int C, int OC) {
   Vec acc[R][Cols];
   for (int r = 0; r < R; ++r)
     for (int o = 0; o < Cols; ++o) acc[r][o] = vec_zero();
@@ -102,8 +94,8 @@ void dot_block(float* out, const float* inp, const W* w, int C, int OC) {
 }
 
 // out[N, Cols] for one block of Cols output channels, all rows.
-template <int Cols, typename W>
-void dot_column_block(float* out, const float* inp, const W* w, int N, int C, int OC) {
+template <int Cols>
+void dot_column_block(float* out, const float* inp, const float* w, int N, int C, int OC) {
   int n = 0;
   for (; n + kRows <= N; n += kRows)
     dot_block<kRows, Cols>(out + at(n, OC), inp + at(n, C), w, C, OC);
@@ -118,8 +110,7 @@ constexpr int kSmallRowsMax = 96;
 bool use_small_rows_kernel(int N, int C) { return N <= kSmallRowsMax && C % kLanes == 0; }
 
 // out[N, OC] = inp[N, C] @ w[OC, C]^T; threads own blocks of output channels (whole rows of w).
-template <typename W>
-void linear_small_rows(float* out, const float* inp, const W* w, int N, int C, int OC) {
+void linear_small_rows(float* out, const float* inp, const float* w, int N, int C, int OC) {
   const int num_blocks = OC / kCols;
   const bool parallel = static_cast<long>(N) * C * OC >= (1L << 20);
 #pragma omp parallel for schedule(static) if (parallel)
@@ -140,38 +131,21 @@ using internal::MapConstRM;
 using internal::MapRM;
 
 void linear_forward(float* out, const float* inp, const float* w, const float* b, int N, int C,
-                    int OC, const uint16_t* w_half) {
+                    int OC) {
   assert(out != nullptr && inp != nullptr && w != nullptr && N >= 0 && C > 0 && OC > 0);
   MapRM out_m(out, N, OC);
   // out = inp @ w^T
 #if UMF_SMALL_ROWS_KERNEL
-  if (internal::use_small_rows_kernel(N, C)) {
-    if (w_half != nullptr)
-      internal::linear_small_rows(out, inp, w_half, N, C, OC);
-    else
-      internal::linear_small_rows(out, inp, w, N, C, OC);
-  } else
-#else
-  (void)w_half;  // no kernel to read it: the float product
+  if (internal::use_small_rows_kernel(N, C))
+    internal::linear_small_rows(out, inp, w, N, C, OC);
+  else
 #endif
-  {
     out_m.noalias() = MapConstRM(inp, N, C) * MapConstRM(w, OC, C).transpose();
-  }
   // out += b (broadcast over rows)
   if (b != nullptr) {
     const Eigen::Map<const Eigen::RowVectorXf> b_v(b, OC);
     out_m.rowwise() += b_v;
   }
-}
-
-bool linear_reads_half_weights(int N, int C) {
-#if UMF_SMALL_ROWS_KERNEL
-  return internal::use_small_rows_kernel(N, C);
-#else
-  (void)N;
-  (void)C;
-  return false;
-#endif
 }
 
 void linear_backward(float* dinp, float* dw, float* db, const float* dout, const float* inp,

@@ -8,7 +8,6 @@
 #include <cstring>
 #include <new>
 
-#include "umf/generator/nn/half.h"
 #include "umf/motion/error.h"
 
 namespace umf::nn {
@@ -156,37 +155,6 @@ int ParamStore::check(int i) const {
 int ParamStore::find(std::string_view name) const {
   const auto it = index_.find(std::string(name));
   return it == index_.end() ? -1 : it->second;
-}
-
-// ---- ParamStore: binary16 copies ----
-
-void ParamStore::make_half_weights() {
-  if (!allocated_) fail(kWhere, "make_half_weights() before allocate()");
-  constexpr float kHalfMax = 65504.f;  // the largest finite binary16
-  half_.assign(static_cast<size_t>(buffer_numel_), 0);
-  has_half_.assign(entries_.size(), false);
-  for (size_t i = 0; i < entries_.size(); ++i) {
-    const Entry& e = entries_[i];
-    if (e.shape.size() < 2) continue;  // biases and norms: few values, read once
-    const float* v = values_.data() + e.offset;
-    bool fits = true;
-    for (int64_t k = 0; k < e.numel && fits; ++k) fits = std::fabs(v[k]) <= kHalfMax;
-    if (!fits) continue;
-    uint16_t* h = half_.data() + e.offset;
-    for (int64_t k = 0; k < e.numel; ++k) h[k] = float_to_half(v[k]);
-    has_half_[i] = true;
-  }
-}
-
-void ParamStore::drop_half_weights() {
-  half_ = {};
-  has_half_ = {};
-}
-
-const uint16_t* ParamStore::half_value(int i) const {
-  const int k = check(i);
-  if (has_half_.empty() || !has_half_[static_cast<size_t>(k)]) return nullptr;
-  return half_.data() + entries_[static_cast<size_t>(k)].offset;
 }
 
 float* ParamStore::value(int i) {

@@ -120,8 +120,7 @@ void attention_apply(float* out, AttentionCache& cache, const float* q_in, const
   attention_forward(out, cache, q_in, kv_in, kv_lengths, store.value(a.in_w),
                     optional_value(store, a.in_b), store.value(a.out_w),
                     optional_value(store, a.out_b), B, Tq, Tk, dims.C, dims.H, p,
-                    p > 0.f ? &rng_of(mode) : nullptr, store.half_value(a.in_w),
-                    store.half_value(a.out_w));
+                    p > 0.f ? &rng_of(mode) : nullptr);
   if (flops) flops->flops += attention_flops(B, Tq, Tk, dims.C, dims.H);
 }
 
@@ -250,8 +249,7 @@ AttentionParams add_attention(ParamStore& store, const std::string& prefix, int 
 
 void linear_apply(float* out, const float* inp, const ParamStore& store, const LinearParams& p,
                   int N, FlopCounter* flops) {
-  linear_forward(out, inp, store.value(p.w), optional_value(store, p.b), N, p.C, p.OC,
-                 store.half_value(p.w));
+  linear_forward(out, inp, store.value(p.w), optional_value(store, p.b), N, p.C, p.OC);
   if (flops) flops->flops += 2.0 * N * p.C * p.OC;
 }
 

@@ -75,13 +75,6 @@ std::string weights_fingerprint(const nn::ParamStore& store);
 // The sampler's view of the model.
 FlowNets flow_nets(const FlowModel& model);
 
-// Binary16 copies of both flows' weights (nn::ParamStore::make_half_weights), which sampling's
-// few-row products then read: P-Flow's low-resolution steps are bound by streaming its weights
-// from memory. Velocities move by the weights' rounding (2^-11 relative); a model that trains
-// afterwards must drop them (drop_half_weights).
-void make_half_weights(FlowModel& model);
-bool has_half_weights(const FlowModel& model);
-
 // Both text heads on [prompt, ""]: the prompt's pooled vectors and the null condition.
 TextCondition encode_condition(const FlowModel& model, const text::Vocab& vocab,
                                const std::string& prompt);

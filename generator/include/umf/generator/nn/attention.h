@@ -19,7 +19,6 @@
 #pragma once
 
 #include <cstddef>
-#include <cstdint>
 #include <vector>
 
 #include "umf/generator/nn/rng.h"
@@ -60,14 +59,12 @@ struct AttentionScratch {
 // as query_in for self-attention), kv_lengths: (B) with 1 <= L_b <= Tk, or nullptr (all Tk keys),
 // in_proj_w: (3C, C), in_proj_b: (3C) or nullptr, out_proj_w: (C, C), out_proj_b: (C) or nullptr.
 // dropout_p in [0, 1) applies to att when rng != nullptr and dropout_p > 0 (training); the masks
-// take one rng.next_u64() per call and do not depend on the thread count. in_proj_w_half /
-// out_proj_w_half: the projections in binary16 or nullptr, as linear_forward's w_half.
+// take one rng.next_u64() per call and do not depend on the thread count.
 void attention_forward(float* out, AttentionCache& cache, const float* query_in,
                        const float* kv_in, const int* kv_lengths, const float* in_proj_w,
                        const float* in_proj_b, const float* out_proj_w, const float* out_proj_b,
                        int B, int Tq, int Tk, int C, int H, float dropout_p = 0.f,
-                       Rng* rng = nullptr, const uint16_t* in_proj_w_half = nullptr,
-                       const uint16_t* out_proj_w_half = nullptr);
+                       Rng* rng = nullptr);
 
 // dquery_in: (B, Tq, C) or nullptr, dkv_in: (B, Tk, C) or nullptr (self-attention: the same
 // buffer as dquery_in, both contributions are added), din_proj_w: (3C, C) or nullptr,

@@ -20,7 +20,6 @@
 #pragma once
 
 #include <cstddef>
-#include <cstdint>
 
 #include "umf/generator/nn/attention.h"
 #include "umf/generator/nn/rng.h"
@@ -30,14 +29,9 @@ namespace umf::nn {
 // ---------------------------------------------------------------------------------------------
 // linear: out = inp @ w^T + b (torch.nn.Linear)
 
-// out: (N, OC), inp: (N, C), w: (OC, C), b: (OC) or nullptr (no bias). w_half: the same
-// weights in binary16 (ParamStore::make_half_weights) or nullptr; products of few rows read it
-// instead of w where the build has the few-row kernel (AVX-512, or AVX2 with F16C), so results
-// then differ from the float product by the weights' rounding (2^-11 relative at most).
+// out: (N, OC), inp: (N, C), w: (OC, C), b: (OC) or nullptr (no bias).
 void linear_forward(float* out, const float* inp, const float* w, const float* b, int N, int C,
-                    int OC, const uint16_t* w_half = nullptr);
-// Whether linear_forward of N rows of C channels reads w_half (when given) rather than w.
-bool linear_reads_half_weights(int N, int C);
+                    int OC);
 // dinp: (N, C) or nullptr, dw: (OC, C) or nullptr, db: (OC) or nullptr,
 // dout: (N, OC), inp: (N, C), w: (OC, C).
 void linear_backward(float* dinp, float* dw, float* db, const float* dout, const float* inp,

@@ -157,19 +157,6 @@ class ParamStore {
   std::vector<TensorView> value_views(std::string_view prefix = "");
   std::vector<ConstTensorView> value_views(std::string_view prefix = "") const;
 
-  // ---- binary16 copies of the weights, for sampling ----
-  // make_half_weights() copies every tensor of two or more dimensions whose values all lie
-  // within binary16's range into binary16 (round to nearest even: within 2^-11 relative), in
-  // the same layout. Products of few rows read those instead of the floats (ops.h
-  // linear_forward): half the memory traffic, and sampling's low-resolution steps are bound by
-  // streaming weights from memory. A snapshot: after changing the values, make it again (or
-  // drop it). Training never makes one.
-  void make_half_weights();
-  void drop_half_weights();
-  bool has_half_weights() const { return !has_half_.empty(); }  // made and not dropped
-  // Tensor i in binary16 (numel(i) values), or nullptr when it has no copy.
-  const uint16_t* half_value(int i) const;
-
  private:
   struct Entry {
     std::string name;
@@ -189,8 +176,6 @@ class ParamStore {
   bool with_grads_ = false;
   FloatBuffer values_;  // (buffer_numel)
   FloatBuffer grads_;   // (buffer_numel), empty without grads
-  std::vector<uint16_t> half_;     // (buffer_numel) binary16 copies, empty without them
-  std::vector<bool> has_half_;     // (size) whether tensor i has its copy in half_
 };
 
 }  // namespace umf::nn
