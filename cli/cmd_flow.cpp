@@ -222,7 +222,8 @@ void register_flow(Registry& registry) {
   CLI::App* train = registry.app().get_subcommand("train");
   const char* flow_configs =
       "Flow config file, or a bundled config's name (models/configs/flows: umf-small, umf-paper, "
-      "umf-release, ablation-no-pyramid, ablation-no-context-path, ablation-no-context-adapter)";
+      "umf-release, ablation-no-pyramid, ablation-no-context-path, ablation-no-context-adapter, "
+      "ablation-shared-backbone)";
 
   auto p = std::make_shared<TrainFlowOptions>();
   CLI::App* pflow = registry.add(*train, "pflow", "Train P-Flow on a frozen VAE's latents",

@@ -39,11 +39,14 @@ struct TinyFlowModel {
   FlowNet prior, response;
   ContextAdapter adapter;
   PyramidSchedule schedule = flow::pyramid_schedule(4, 2);
-  // adapter_layers 0: no Context Adapter (the ablation)
-  explicit TinyFlowModel(bool with_grads, int R = 4, int E = 8, int adapter_layers = 2) {
+  // adapter_layers 0: no Context Adapter (the ablation); shared_backbone: S-Flow runs on
+  // P-Flow's backbone (the other ablation)
+  explicit TinyFlowModel(bool with_grads, int R = 4, int E = 8, int adapter_layers = 2,
+                         bool shared_backbone = false) {
     const FlowNetDims d = tiny_flow_dims(R, E);
     prior = flow::add_flow_net(store, "pflow", d, FlowKind::kPrior);
-    response = flow::add_flow_net(store, "sflow", d, FlowKind::kResponse);
+    response = flow::add_flow_net(store, "sflow", d, FlowKind::kResponse,
+                                  shared_backbone ? &prior.backbone : nullptr);
     ContextAdapterDims a;
     a.transformer = d.transformer;
     a.latent_tokens = d.latent_tokens;

@@ -9,6 +9,7 @@
 #include "../common/test_paths.h"
 #include "umf/generator/flow/flow_model.h"
 #include "umf/generator/generate.h"
+#include "umf/generator/nn/safetensors.h"
 #include "umf/generator/vae/vae_config.h"
 #include "umf/generator/vae/vae_model.h"
 #include "umf/motion/error.h"
@@ -76,6 +77,14 @@ TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("f.json: train: key 'ema'"),
             std::string::npos);
   j = flow_config_json(c);
+  j.erase("shared_backbone");  // optional: two backbones
+  EXPECT_FALSE(flow_config_from_json(j, "f.json").shared_backbone);
+  j["shared_backbone"] = true;
+  EXPECT_TRUE(flow_config_from_json(j, "f.json").shared_backbone);
+  j["response"]["ff"] = 64;  // one backbone cannot have two sizes
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("same size"),
+            std::string::npos);
+  j = flow_config_json(c);
   j["sampling"]["prior_steps"] = 1;
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("fewer than the 2 pyramid"),
             std::string::npos);
@@ -89,9 +98,11 @@ TEST(FlowModelTest, EveryBundledConfigReads) {
     EXPECT_EQ(c.name, entry.path().stem().string());
     ++n;
   }
-  EXPECT_GE(n, 6);
+  EXPECT_GE(n, 7);
   EXPECT_EQ(read_flow_config(dir / "ablation-no-pyramid.json").stages, 1);
   EXPECT_EQ(read_flow_config(dir / "ablation-no-context-path.json").lambda_recon, 0.f);
+  EXPECT_TRUE(read_flow_config(dir / "ablation-shared-backbone.json").shared_backbone);
+  EXPECT_FALSE(read_flow_config(dir / "umf-small.json").shared_backbone);
   const FlowConfig no_adapter = read_flow_config(dir / "ablation-no-context-adapter.json");
   EXPECT_FALSE(no_adapter.context_adapter);
   EXPECT_TRUE(read_flow_config(dir / "umf-small.json").context_adapter);
@@ -125,6 +136,52 @@ TEST(FlowModelTest, ModelWithoutAContextAdapterSavesLoadsAndSamples) {
   save_flow_model(dir / "flows.safetensors", m);
   const FlowModel back = load_flow_model(dir / "flows.safetensors");
   EXPECT_FALSE(back.config.context_adapter);
+  const auto sample = [&](const FlowModel& model) {
+    const TextCondition text = encode_condition(model, vocab, "two people walk");
+    SamplerBudget budget;
+    budget.prior_steps = 4;
+    budget.response_steps = 2;
+    nn::Rng rng(5);
+    return sample_people(flow_nets(model), text, 3, budget, rng);
+  };
+  const auto people = sample(back);
+  ASSERT_EQ(people.size(), 3u);
+  for (const auto& z : people)
+    for (float v : z) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_EQ(sample(back), sample(m));
+}
+
+// The shared-backbone ablation's file: S-Flow's tensors beside P-Flow's, no backbone of its own;
+// it reads back and samples three people deterministically.
+TEST(FlowModelTest, SharedBackboneModelSavesLoadsAndSamples) {
+  const auto dir = test::scratch_dir();
+  const text::Vocab vocab = tiny_vocab();
+  FlowConfig c = tiny_config();
+  c.shared_backbone = true;
+  FlowModel m = make_flow_model(c, 16, 4, vocab.dim(), "0123abcd", false);
+  m.trained = "pflow+sflow";
+  EXPECT_EQ(m.response.store.size(), 0);
+  EXPECT_EQ(&response_store(m), &m.prior.store);
+  // as many weights as the two-backbone model less S-Flow's backbone
+  const FlowModel separate = make_flow_model(tiny_config(), 16, 4, vocab.dim(), "0123abcd", false);
+  int64_t response_backbone = 0;
+  for (int i = 0; i < separate.response.store.size(); ++i)
+    if (separate.response.store.name(i).rfind("sflow.backbone.", 0) == 0)
+      response_backbone += separate.response.store.numel(i);
+  EXPECT_GT(response_backbone, 0);
+  EXPECT_EQ(m.prior.store.total_numel(), separate.prior.store.total_numel() +
+                                             separate.response.store.total_numel() -
+                                             response_backbone);
+  save_flow_model(dir / "flows.safetensors", m);
+  const nn::SafetensorsFile file = nn::safetensors_read(dir / "flows.safetensors");
+  int sflow = 0;
+  for (const nn::SafetensorsEntry& e : file.tensors) {
+    EXPECT_NE(e.name.rfind("sflow.backbone.", 0), 0u) << e.name;
+    sflow += e.name.rfind("sflow.", 0) == 0;
+  }
+  EXPECT_GT(sflow, 10);
+  const FlowModel back = load_flow_model(dir / "flows.safetensors");
+  EXPECT_TRUE(back.config.shared_backbone);
   const auto sample = [&](const FlowModel& model) {
     const TextCondition text = encode_condition(model, vocab, "two people walk");
     SamplerBudget budget;

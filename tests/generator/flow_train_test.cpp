@@ -15,7 +15,8 @@ namespace {
 constexpr int P = 16, R = 4, E = 8, B = 4, M = 3;
 
 struct TinyModel : test::TinyFlowModel {
-  explicit TinyModel(int adapter_layers = 2) : TinyFlowModel(true, R, E, adapter_layers) {}
+  explicit TinyModel(int adapter_layers = 2, bool shared_backbone = false)
+      : TinyFlowModel(true, R, E, adapter_layers, shared_backbone) {}
 };
 
 using test::randoms;
@@ -83,6 +84,39 @@ TEST(FlowTrainTest, ResponseGradientsReachTheContextAdapter) {
     if (m.store.name(i).rfind("sflow.context.", 0) == 0)
       for (int64_t j = 0; j < m.store.numel(i); ++j) adapter_grad += std::abs(m.store.grad(i)[j]);
   EXPECT_GT(adapter_grad, 0.0);
+}
+
+// The shared-backbone ablation trains both losses at once: every backbone tensor's gradient is
+// the sum of both flows' (checked against finite differences of the summed loss), S-Flow has no
+// backbone of its own, and steps lower both losses.
+double joint_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+  std::vector<float> dtext_response;
+  const double response = response_loss(m, b, seed, dtext_response);
+  const double prior = prior_loss(m, b, seed + 1, dtext);
+  for (size_t i = 0; i < dtext.size(); ++i) dtext[i] += dtext_response[i];
+  return prior + response;
+}
+
+TEST(FlowTrainTest, SharedBackboneGetsBothFlowsGradients) {
+  TinyModel m(2, true);
+  for (int i = 0; i < m.store.size(); ++i)
+    EXPECT_NE(m.store.name(i).rfind("sflow.backbone.", 0), 0u) << m.store.name(i);
+  EXPECT_EQ(m.response.backbone.norm.w, m.prior.backbone.norm.w);
+  Batch b;
+  check_gradients(m, b, joint_loss, "P-Flow + S-Flow on one backbone");
+  nn::AdamW adam(m.store);
+  std::vector<float> dtext;
+  const double prior_before = prior_loss(m, b, 99, dtext);
+  const double response_before = response_loss(m, b, 99, dtext);
+  for (int step = 0; step < 150; ++step) {
+    m.store.zero_grad();
+    joint_loss(m, b, 1000 + 2 * step, dtext);
+    nn::clip_grad_norm(m.store, 1.0);
+    adam.step(m.store, 2e-3f);
+  }
+  m.store.zero_grad();
+  EXPECT_LT(prior_loss(m, b, 99, dtext), 0.7 * prior_before);
+  EXPECT_LT(response_loss(m, b, 99, dtext), 0.7 * response_before);
 }
 
 // The no-adapter ablation: the context is the previous persons' mean latent, S-Flow's gradients

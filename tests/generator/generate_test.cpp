@@ -4,10 +4,12 @@
 // checkpoints resume to the same result, and generation is deterministic for a seed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "../common/test_paths.h"
 #include "umf/generator/corpus/actions.h"
+#include "umf/generator/corpus/build.h"
 #include "umf/generator/corpus/locomotion.h"
 #include "umf/generator/corpus/rig.h"
 #include "umf/generator/data/corpus_io.h"
@@ -280,6 +282,76 @@ TEST(GenerateTest, FlowTrainingWithAnEmaSavesTheAverageAndResumesExactly) {
     differing += checkpoint.read(*last) != file;
   }
   EXPECT_GT(differing, store.size() / 2);
+}
+
+// The shared-backbone ablation end to end on a small multi-person corpus: P-Flow trains as
+// always, S-Flow's training then moves the backbone both run on (and has none of its own), and
+// the model generates several people.
+TEST(GenerateTest, SharedBackboneTrainsBothFlowsAndGenerates) {
+  const fs::path dir = test::scratch_dir();
+  corpus::CorpusBuildOptions corpus;
+  corpus.out = dir / "corpus";
+  corpus.clips = 8;
+  corpus.seed = 5;
+  corpus.max_people = 3;
+  corpus.threads = 1;
+  corpus::corpus_build(corpus);
+  vae::VaeTrainOptions v;
+  v.data = corpus.out;
+  v.out = dir / "vae";
+  v.config = toy_vae_config();
+  v.config.train.epochs = 1;
+  v.eval_sequences = 0;
+  vae::train_vae(v);
+  text::vocab_write(dir / "toy.vocab", toy_vocab_data(), text::VocabDType::kF32);
+
+  flow::FlowTrainOptions o;
+  o.stage = flow::FlowStage::kPrior;
+  o.data = corpus.out;
+  o.vae = v.out / "vae.safetensors";
+  o.vocab = dir / "toy.vocab";
+  o.config = toy_flow_config();
+  o.config.shared_backbone = true;
+  o.config.train.epochs = 2;
+  o.config.train.response_epochs = 2;
+  o.out = dir / "pflow";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  o.stage = flow::FlowStage::kResponse;
+  o.prior_flows = dir / "pflow" / "flows.safetensors";
+  o.out = dir / "sflow";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+
+  const flow::FlowModel before = flow::load_flow_model(o.prior_flows);
+  const flow::FlowModel after = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_TRUE(after.config.shared_backbone);
+  EXPECT_EQ(after.response.store.size(), 0);  // everything is in P-Flow's store
+  EXPECT_EQ(after.response.net.backbone.norm.w, after.prior.net.backbone.norm.w);
+  const nn::ParamStore& p0 = before.prior.store;
+  const nn::ParamStore& p1 = after.prior.store;
+  int backbone_moved = 0, sflow_moved = 0;
+  for (int i = 0; i < p1.size(); ++i) {
+    EXPECT_NE(p1.name(i).rfind("sflow.backbone.", 0), 0u) << p1.name(i);
+    const bool moved = !std::equal(p1.value(i), p1.value(i) + p1.numel(i), p0.value(i));
+    if (p1.name(i).rfind("pflow.backbone.", 0) == 0) backbone_moved += moved;
+    if (p1.name(i).rfind("sflow.", 0) == 0) sflow_moved += moved;
+  }
+  EXPECT_GT(backbone_moved, 10);
+  EXPECT_GT(sflow_moved, 10);
+
+  const vae::VaeModel vae = vae::load_vae_model(o.vae);
+  const text::Vocab vocab = text::Vocab::load(o.vocab);
+  GenerateOptions g;
+  g.text = "three people walk";
+  g.people = 3;
+  g.seed = 2;
+  g.budget.prior_steps = 6;
+  g.budget.response_steps = 2;
+  const Scene s = generate_scene(vae, after, vocab, g);
+  ASSERT_EQ(s.num_people(), 3);
+  for (const Motion& m : s.people)
+    for (int64_t t = 0; t < m.num_frames(); ++t)
+      ASSERT_TRUE(m.joint_d(t, 0).allFinite()) << t;
+  EXPECT_EQ(generate_scene(vae, after, vocab, g).people[2].p_W, s.people[2].p_W);
 }
 
 }  // namespace

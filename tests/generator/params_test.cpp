@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -236,6 +237,22 @@ TEST(ParamsTest, SameSeedSameWeightsDifferentSeedDifferent) {
   int differ = 0;
   for (size_t j = 0; j < a.size(); ++j) differ += a[j] != b[j];
   EXPECT_GT(differ, 40);  // every random float differs (20 + 24 + 12 of them)
+}
+
+// initialise(rng, prefix) draws only the tensors under the prefix, and leaves the others alone.
+TEST(ParamsTest, InitialiseUnderAPrefixLeavesTheRest) {
+  ParamStore s;
+  const int a = s.add("pflow.w", {4, 5}, Init::xavier_uniform());
+  const int b = s.add("sflow.w", {4, 5}, Init::xavier_uniform());
+  s.allocate();
+  std::fill(s.value(a), s.value(a) + 20, 7.f);
+  std::fill(s.value(b), s.value(b) + 20, 7.f);
+  Rng rng(1);
+  s.initialise(rng, "sflow.");
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_EQ(s.value(a)[k], 7.f);
+    EXPECT_LT(std::fabs(s.value(b)[k]), 1.f);
+  }
 }
 
 }  // namespace

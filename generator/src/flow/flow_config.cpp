@@ -80,7 +80,8 @@ SamplingDefaults sampling_from_json(const json& j, const std::string& where) {
 FlowConfig flow_config_from_json(const json& j, const std::string& where) {
   const JsonReader r(j, where,
                      {"name", "stages", "prior_text", "response_text", "prior", "response",
-                      "adapter", "lambda_recon", "max_people", "train", "sampling"});
+                      "shared_backbone", "adapter", "lambda_recon", "max_people", "train",
+                      "sampling"});
   FlowConfig c;
   if (r.has("name")) c.name = r.text("name");
   c.stages = r.integer("stages", 1, 8);
@@ -88,6 +89,9 @@ FlowConfig flow_config_from_json(const json& j, const std::string& where) {
   c.response_text = text_from_json(r.at("response_text"), where + ": response_text");
   c.prior = transformer_from_json(r.at("prior"), where + ": prior", true);
   c.response = transformer_from_json(r.at("response"), where + ": response", true);
+  if (r.has("shared_backbone")) c.shared_backbone = r.boolean("shared_backbone");
+  if (c.shared_backbone && !(c.prior == c.response))
+    fail(where, "shared_backbone needs 'prior' and 'response' of the same size (one backbone)");
   c.context_adapter = !r.at("adapter").is_null();  // null: the no-adapter ablation
   if (c.context_adapter) c.adapter = transformer_from_json(r.at("adapter"), where + ": adapter", false);
   c.lambda_recon = r.number("lambda_recon", 0, 1e6);
@@ -107,6 +111,7 @@ json flow_config_json(const FlowConfig& c) {
           {"response_text", text_json(c.response_text)},
           {"prior", transformer_json(c.prior)},
           {"response", transformer_json(c.response)},
+          {"shared_backbone", c.shared_backbone},
           {"adapter", c.context_adapter ? transformer_json(c.adapter) : json(nullptr)},
           {"lambda_recon", c.lambda_recon},
           {"max_people", c.max_people},
@@ -139,7 +144,8 @@ std::string flow_config_summary(const FlowConfig& c) {
     return "width " + std::to_string(t.width) + ", " + std::to_string(t.layers) + " layers";
   };
   return c.name + " (P-Flow " + net(c.prior) + ", " + std::to_string(c.stages) +
-         " stages; S-Flow " + net(c.response) + "; adapter " +
+         " stages; S-Flow " + (c.shared_backbone ? "on P-Flow's backbone" : net(c.response)) +
+         "; adapter " +
          (c.context_adapter ? net(c.adapter) : std::string("none: the latents' mean")) + ")";
 }
 

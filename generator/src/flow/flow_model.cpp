@@ -27,7 +27,9 @@ FlowNetDims flow_net_dims(const TransformerConfig& t, const FlowModel& m, int te
   return d;
 }
 
-// Registers every tensor of both stages (their stores not yet allocated).
+// Registers every tensor of both stages (their stores not yet allocated). With a shared
+// backbone S-Flow's tensors go into P-Flow's store (its own stays empty) and its net runs on
+// P-Flow's backbone.
 void add_networks(FlowModel& m) {
   const FlowConfig& c = m.config;
   const text::TextEncoderConfig prior_text = text_encoder_config(c.prior_text, m.word_dim);
@@ -35,16 +37,17 @@ void add_networks(FlowModel& m) {
   m.prior.text = text::add_text_encoder(m.prior.store, "pflow.text", prior_text);
   m.prior.net = add_flow_net(m.prior.store, "pflow",
                              flow_net_dims(c.prior, m, prior_text.dims.C), FlowKind::kPrior);
-  m.response.text = text::add_text_encoder(m.response.store, "sflow.text", response_text);
+  nn::ParamStore& store = response_store(m);
+  m.response.text = text::add_text_encoder(store, "sflow.text", response_text);
   m.response.net =
-      add_flow_net(m.response.store, "sflow", flow_net_dims(c.response, m, response_text.dims.C),
-                   FlowKind::kResponse);
+      add_flow_net(store, "sflow", flow_net_dims(c.response, m, response_text.dims.C),
+                   FlowKind::kResponse, c.shared_backbone ? &m.prior.net.backbone : nullptr);
   ContextAdapterDims a;
   a.transformer = dims_of(c.adapter);
   a.layers = c.context_adapter ? c.adapter.layers : 0;
   a.latent_tokens = m.latent_tokens;
   a.latent_dim = m.latent_dim;
-  m.response.adapter = add_context_adapter(m.response.store, "sflow.context", a);
+  m.response.adapter = add_context_adapter(store, "sflow.context", a);
 }
 
 FlowModel skeleton(const FlowConfig& config, int latent_tokens, int latent_dim, int word_dim,
@@ -158,10 +161,17 @@ std::string weights_fingerprint(const nn::ParamStore& store) {
   return text;
 }
 
+nn::ParamStore& response_store(FlowModel& m) {
+  return m.config.shared_backbone ? m.prior.store : m.response.store;
+}
+const nn::ParamStore& response_store(const FlowModel& m) {
+  return m.config.shared_backbone ? m.prior.store : m.response.store;
+}
+
 FlowNets flow_nets(const FlowModel& m) {
   FlowNets nets;
   nets.prior_store = &m.prior.store;
-  nets.response_store = &m.response.store;
+  nets.response_store = &response_store(m);
   nets.prior = &m.prior.net;
   nets.response = &m.response.net;
   nets.adapter = &m.response.adapter;
@@ -189,7 +199,7 @@ TextCondition encode_condition(const FlowModel& m, const text::Vocab& vocab,
   };
   TextCondition c;
   pooled(m.prior.store, m.prior.text, c.prior, c.prior_null);
-  pooled(m.response.store, m.response.text, c.response, c.response_null);
+  pooled(response_store(m), m.response.text, c.response, c.response_null);
   return c;
 }
 

@@ -26,10 +26,17 @@ int latent_grid_side(int tokens) {
 int condition_tokens(const FlowNet& net) { return net.kind == FlowKind::kPrior ? 3 : 2; }
 
 FlowNet add_flow_net(nn::ParamStore& store, const std::string& prefix, const FlowNetDims& dims,
-                     FlowKind kind) {
+                     FlowKind kind, const nn::SkipEncoder* shared_backbone) {
   const int C = dims.transformer.C, P = dims.latent_tokens;
   if (latent_grid_side(P) < 0)
     fail(prefix, std::to_string(P) + " latent tokens do not form a square grid");
+  if (shared_backbone) {
+    const nn::TransformerDims& t = shared_backbone->dims;
+    const int layers = 2 * static_cast<int>(shared_backbone->input_blocks.size()) + 1;
+    if (t.C != dims.transformer.C || t.H != dims.transformer.H || t.FF != dims.transformer.FF ||
+        layers != dims.layers)
+      fail(prefix, "the shared backbone has other sizes than this net");
+  }
   FlowNet n;
   n.dims = dims;
   n.kind = kind;
@@ -44,7 +51,9 @@ FlowNet add_flow_net(nn::ParamStore& store, const std::string& prefix, const Flo
   n.latent_in = nn::add_linear(store, prefix + ".latent_in", K, C);
   n.grid_pos = store.add(prefix + ".grid_pos", {P, C}, nn::Init::normal(0.02f), false);
   n.cond_pos = store.add(prefix + ".cond_pos", {Q, C}, nn::Init::normal(0.02f), false);
-  n.backbone = nn::add_skip_encoder(store, prefix + ".backbone", dims.transformer, dims.layers);
+  n.backbone = shared_backbone
+                   ? *shared_backbone
+                   : nn::add_skip_encoder(store, prefix + ".backbone", dims.transformer, dims.layers);
   n.latent_out = nn::add_linear(store, prefix + ".latent_out", C, K);
   return n;
 }

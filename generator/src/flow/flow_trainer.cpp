@@ -61,7 +61,7 @@ struct TextPass {
 };
 
 struct StepLoss {
-  double total = 0, reaction = 0, context = 0;
+  double total = 0, reaction = 0, context = 0;  // on a shared backbone total adds P-Flow's
 };
 
 // One stage's data and loss: which windows it learns from and the loss (with gradients added
@@ -72,7 +72,7 @@ class StageLoss {
       : stage_(stage), model_(model), vocab_(vocab) {}
 
   nn::ParamStore& store() {
-    return stage_ == FlowStage::kPrior ? model_.prior.store : model_.response.store;
+    return stage_ == FlowStage::kPrior ? model_.prior.store : response_store(model_);
   }
 
   // The windows this stage learns from.
@@ -87,8 +87,14 @@ class StageLoss {
                       bool train) {
     const nn::RunMode mode{train, &rng};
     const float drop = train ? model_.config.train.text_drop : 0.f;
-    return stage_ == FlowStage::kPrior ? prior(set, batch, rng, mode, drop)
-                                       : response(set, batch, rng, mode, drop);
+    if (stage_ == FlowStage::kPrior) return prior(set, batch, rng, mode, drop);
+    StepLoss l = response(set, batch, rng, mode, drop);
+    if (model_.config.shared_backbone) {
+      // S-Flow's training moves the backbone P-Flow runs on: P-Flow's loss on the same
+      // windows' leaders keeps it a prior (the two tasks share every backbone update)
+      l.total += prior(set, batch, rng, mode, drop).total;
+    }
+    return l;
   }
 
  private:
@@ -143,12 +149,13 @@ class StageLoss {
       texts.push_back(draw_caption(set, w, drop, rng));
     }
     ResponseStage& s = model_.response;
-    text_.forward(vocab_, texts, s.store, s.text, mode);
+    nn::ParamStore& store = response_store(model_);
+    text_.forward(vocab_, texts, store, s.text, mode);
     std::vector<float> dtext;
     const ResponseLoss r = response_loss_and_grad(
-        s.store, s.net, s.adapter, W.data(), previous.data(), persons.data(), B, M,
+        store, s.net, s.adapter, W.data(), previous.data(), persons.data(), B, M,
         text_.pooled.data(), model_.config.lambda_recon, rng, dtext, mode);
-    text_.backward(s.store, s.text, dtext);
+    text_.backward(store, s.text, dtext);
     return {r.total, r.reaction, r.context};
   }
 
@@ -179,9 +186,14 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   if (m.word_dim != word_dim)
     fail(where, "was trained on " + std::to_string(m.word_dim) + "-d word vectors, the vocabulary has " +
                     std::to_string(word_dim));
-  // a new S-Flow from the seed (as make_flow_model draws it), whatever the file holds
+  // a new S-Flow from the seed (as make_flow_model draws it), whatever the file holds; on a
+  // shared backbone S-Flow's own tensors start where make_flow_model put them (P-Flow's
+  // training gave them no gradient; with weight decay they shrank, so they are drawn again)
   nn::Rng rng(o.config.train.seed + 1);
-  m.response.store.initialise(rng);
+  if (m.config.shared_backbone)
+    m.prior.store.initialise(rng, "sflow.");
+  else
+    m.response.store.initialise(rng);
   return m;
 }
 

@@ -113,10 +113,13 @@ void ParamStore::allocate(bool with_grads) {
   allocated_ = true;
 }
 
-void ParamStore::initialise(Rng& rng) {
+void ParamStore::initialise(Rng& rng) { initialise(rng, ""); }
+
+void ParamStore::initialise(Rng& rng, std::string_view prefix) {
   assert(allocated_);
   for (int i = 0; i < size(); ++i) {
     const Entry& e = entries_[i];
+    if (!e.name.starts_with(prefix)) continue;
     float* x = value(i);
     switch (e.init.kind) {
       case Init::kZeros:

@@ -58,6 +58,8 @@ struct FlowConfig {
   int stages = 2;                // K pyramid stages over the latent token grid (1: no pyramid)
   TextHeadConfig prior_text, response_text;
   TransformerConfig prior, response;  // the P-Flow and S-Flow denoisers (SkipTransformers)
+  bool shared_backbone = false;  // the ablation: S-Flow runs on P-Flow's backbone (equal sizes;
+                                 // JSON: optional, default false); see flow_model.h
   TransformerConfig adapter{128, 2, 4, 256, 0.1f};  // the Context Adapter (a plain stack)
   bool context_adapter = true;   // false ("adapter": null): the context is the latents' mean
   float lambda_recon = 1.f;      // S-Flow's context-path weight (0: no context path)

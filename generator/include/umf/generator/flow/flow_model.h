@@ -1,6 +1,7 @@
 // The trained flows of a UMF model: P-Flow (its text head and denoiser) and S-Flow (its text
 // head, denoiser and Context Adapter), each in a store of its own so that one trains while the
-// other stays frozen, and one file for both (whisper.cpp habit: hyper-parameters in the metadata,
+// other stays frozen (but for the shared-backbone ablation: one store, response_store), and one
+// file for both (whisper.cpp habit: hyper-parameters in the metadata,
 // every tensor checked on load).
 //
 // File (safetensors): tensors "pflow.*" and "sflow.*" (flow_net.h, context_adapter.h,
@@ -71,6 +72,12 @@ FlowModel flow_model_of(const std::map<std::string, std::string>& metadata,
 
 // A short hex digest of a store's weights (FNV-1a over their bytes).
 std::string weights_fingerprint(const nn::ParamStore& store);
+
+// The store that holds S-Flow's tensors: its own, or with config.shared_backbone (the
+// ablation) P-Flow's, where S-Flow's text head, input and output layers and Context Adapter sit
+// beside P-Flow's and its net runs on P-Flow's backbone (no "sflow.backbone.*" tensors).
+nn::ParamStore& response_store(FlowModel& model);
+const nn::ParamStore& response_store(const FlowModel& model);
 
 // The sampler's view of the model.
 FlowNets flow_nets(const FlowModel& model);

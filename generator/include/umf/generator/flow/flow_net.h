@@ -53,10 +53,13 @@ struct FlowNet {
   nn::SkipEncoder backbone;
 };
 
-// Registers the denoiser's tensors under `prefix` (before store.allocate()). Throws umf::Error
-// when P is not a square.
+// Registers the denoiser's tensors under `prefix` (before store.allocate()). With
+// shared_backbone (another net's, registered in the same store with the same transformer dims
+// and layers) the net registers no backbone of its own and runs on that one: its backward adds
+// into the shared tensors' gradients. Throws umf::Error when P is not a square or the shared
+// backbone has other sizes.
 FlowNet add_flow_net(nn::ParamStore& store, const std::string& prefix, const FlowNetDims& dims,
-                     FlowKind kind);
+                     FlowKind kind, const nn::SkipEncoder* shared_backbone = nullptr);
 int condition_tokens(const FlowNet& net);  // Q
 int latent_grid_side(int tokens);            // sqrt(tokens), or -1 when not a square
 

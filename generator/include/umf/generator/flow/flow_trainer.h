@@ -1,13 +1,17 @@
-// Training P-Flow and S-Flow (the VAE frozen; P-Flow frozen while S-Flow trains), with the same
-// habits as the VAE's trainer (vae_train.h): AdamW with warm-up and cosine decay, gradient
-// clipping, a JSON-lines log, a checkpoint every epoch, and --resume giving the same result as an
-// uninterrupted run.
+// Training P-Flow and S-Flow (the VAE frozen; P-Flow frozen while S-Flow trains, except on a
+// shared backbone, below), with the same habits as the VAE's trainer (vae_train.h): AdamW with
+// warm-up and cosine decay, gradient clipping, a JSON-lines log, a checkpoint every epoch, and
+// --resume giving the same result as an uninterrupted run.
 //
 // Data: the latent windows of flow_data.h (train split, mirrored too). P-Flow learns every
 // window's leader (dataset token 1 for interaction clips); S-Flow every window with n >= 2
 // persons: the leader first, the others in a random order, a responder m drawn from 1..n-1 that
 // sees the m persons before it. Captions: one drawn per sample, replaced by "" with probability
 // train.text_drop (classifier-free guidance).
+//
+// The shared-backbone ablation (config.shared_backbone): P-Flow trains as always; S-Flow's
+// training then moves the backbone both run on, so each of its steps adds P-Flow's loss on the
+// same windows' leaders to S-Flow's (P-Flow is not frozen: the two tasks share every update).
 //
 // With train.ema > 0 the trainer also keeps an exponential moving average of the trained stage's
 // weights (updated after every step); the validation loss and flows.safetensors use the average,

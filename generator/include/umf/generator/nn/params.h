@@ -123,6 +123,8 @@ class ParamStore {
 
   // Fills every tensor from its Init, in registration order: the same seed gives the same weights.
   void initialise(Rng& rng);
+  // The same for the tensors whose names start with `prefix` only (the others keep their values).
+  void initialise(Rng& rng, std::string_view prefix);
 
   // Sets every gradient to zero (one memset over the gradient buffer).
   void zero_grad();
