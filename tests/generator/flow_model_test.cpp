@@ -46,6 +46,24 @@ text::Vocab tiny_vocab() {
   return text::Vocab::from_data(d);
 }
 
+// A model read back samples three finite people, the same as the model it was saved from.
+void expect_samples_three_people_alike(const FlowModel& back, const FlowModel& saved,
+                                       const text::Vocab& vocab) {
+  const auto sample = [&](const FlowModel& model) {
+    const TextCondition text = encode_condition(model, vocab, "two people walk");
+    SamplerBudget budget;
+    budget.prior_steps = 4;
+    budget.response_steps = 2;
+    nn::Rng rng(5);
+    return sample_people(flow_nets(model), text, 3, budget, rng);
+  };
+  const auto people = sample(back);
+  ASSERT_EQ(people.size(), 3u);
+  for (const auto& z : people)
+    for (float v : z) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_EQ(people, sample(saved));
+}
+
 TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   const FlowConfig c = tiny_config();
   EXPECT_EQ(flow_config_from_json(flow_config_json(c), "f.json"), c);
@@ -136,19 +154,7 @@ TEST(FlowModelTest, ModelWithoutAContextAdapterSavesLoadsAndSamples) {
   save_flow_model(dir / "flows.safetensors", m);
   const FlowModel back = load_flow_model(dir / "flows.safetensors");
   EXPECT_FALSE(back.config.context_adapter);
-  const auto sample = [&](const FlowModel& model) {
-    const TextCondition text = encode_condition(model, vocab, "two people walk");
-    SamplerBudget budget;
-    budget.prior_steps = 4;
-    budget.response_steps = 2;
-    nn::Rng rng(5);
-    return sample_people(flow_nets(model), text, 3, budget, rng);
-  };
-  const auto people = sample(back);
-  ASSERT_EQ(people.size(), 3u);
-  for (const auto& z : people)
-    for (float v : z) ASSERT_TRUE(std::isfinite(v));
-  EXPECT_EQ(sample(back), sample(m));
+  expect_samples_three_people_alike(back, m, vocab);
 }
 
 // The shared-backbone ablation's file: S-Flow's tensors beside P-Flow's, no backbone of its own;
@@ -182,19 +188,7 @@ TEST(FlowModelTest, SharedBackboneModelSavesLoadsAndSamples) {
   EXPECT_GT(sflow, 10);
   const FlowModel back = load_flow_model(dir / "flows.safetensors");
   EXPECT_TRUE(back.config.shared_backbone);
-  const auto sample = [&](const FlowModel& model) {
-    const TextCondition text = encode_condition(model, vocab, "two people walk");
-    SamplerBudget budget;
-    budget.prior_steps = 4;
-    budget.response_steps = 2;
-    nn::Rng rng(5);
-    return sample_people(flow_nets(model), text, 3, budget, rng);
-  };
-  const auto people = sample(back);
-  ASSERT_EQ(people.size(), 3u);
-  for (const auto& z : people)
-    for (float v : z) ASSERT_TRUE(std::isfinite(v));
-  EXPECT_EQ(sample(back), sample(m));
+  expect_samples_three_people_alike(back, m, vocab);
 }
 
 TEST(FlowModelTest, FileRoundTripsBitForBitAndRefusesMismatches) {

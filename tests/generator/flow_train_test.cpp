@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "flow_fixtures.h"
 #include "gradcheck.h"
@@ -65,6 +66,43 @@ void check_gradients(TinyModel& m, Batch& b,
       << which << ": pooled text";
 }
 
+// Both losses at once (the pooled text's gradient summed too).
+double joint_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+  std::vector<float> dtext_response;
+  const double response = response_loss(m, b, seed, dtext_response);
+  const double prior = prior_loss(m, b, seed + 1, dtext);
+  for (size_t i = 0; i < dtext.size(); ++i) dtext[i] += dtext_response[i];
+  return prior + response;
+}
+
+// 150 AdamW steps (lr 2e-3, clipped) on loss_fn, each with its own draws.
+void adam_steps(TinyModel& m, Batch& b,
+                double (*loss_fn)(TinyModel&, Batch&, uint64_t, std::vector<float>&)) {
+  nn::AdamW adam(m.store);
+  std::vector<float> dtext;
+  for (int step = 0; step < 150; ++step) {
+    m.store.zero_grad();
+    loss_fn(m, b, 1000 + 2 * step, dtext);
+    nn::clip_grad_norm(m.store, 1.0);
+    adam.step(m.store, 2e-3f);
+  }
+  m.store.zero_grad();
+}
+
+// Trains both losses together; each falls below 0.7 of where it started.
+void expect_both_losses_fall(TinyModel& m, Batch& b) {
+  std::vector<float> dtext;
+  const double prior_before = prior_loss(m, b, 99, dtext);
+  const double response_before = response_loss(m, b, 99, dtext);
+  adam_steps(m, b, joint_loss);
+  const double prior_after = prior_loss(m, b, 99, dtext);
+  const double response_after = response_loss(m, b, 99, dtext);
+  EXPECT_LT(prior_after, 0.7 * prior_before);
+  EXPECT_LT(response_after, 0.7 * response_before);
+  std::printf("P-Flow loss %.3f -> %.3f, S-Flow %.3f -> %.3f\n", prior_before, prior_after,
+              response_before, response_after);
+}
+
 TEST(FlowTrainTest, PriorGradientsMatchFiniteDifferences) {
   TinyModel m;
   Batch b;
@@ -89,14 +127,6 @@ TEST(FlowTrainTest, ResponseGradientsReachTheContextAdapter) {
 // The shared-backbone ablation trains both losses at once: every backbone tensor's gradient is
 // the sum of both flows' (checked against finite differences of the summed loss), S-Flow has no
 // backbone of its own, and steps lower both losses.
-double joint_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
-  std::vector<float> dtext_response;
-  const double response = response_loss(m, b, seed, dtext_response);
-  const double prior = prior_loss(m, b, seed + 1, dtext);
-  for (size_t i = 0; i < dtext.size(); ++i) dtext[i] += dtext_response[i];
-  return prior + response;
-}
-
 TEST(FlowTrainTest, SharedBackboneGetsBothFlowsGradients) {
   TinyModel m(2, true);
   for (int i = 0; i < m.store.size(); ++i)
@@ -104,19 +134,7 @@ TEST(FlowTrainTest, SharedBackboneGetsBothFlowsGradients) {
   EXPECT_EQ(m.response.backbone.norm.w, m.prior.backbone.norm.w);
   Batch b;
   check_gradients(m, b, joint_loss, "P-Flow + S-Flow on one backbone");
-  nn::AdamW adam(m.store);
-  std::vector<float> dtext;
-  const double prior_before = prior_loss(m, b, 99, dtext);
-  const double response_before = response_loss(m, b, 99, dtext);
-  for (int step = 0; step < 150; ++step) {
-    m.store.zero_grad();
-    joint_loss(m, b, 1000 + 2 * step, dtext);
-    nn::clip_grad_norm(m.store, 1.0);
-    adam.step(m.store, 2e-3f);
-  }
-  m.store.zero_grad();
-  EXPECT_LT(prior_loss(m, b, 99, dtext), 0.7 * prior_before);
-  EXPECT_LT(response_loss(m, b, 99, dtext), 0.7 * response_before);
+  expect_both_losses_fall(m, b);
 }
 
 // The no-adapter ablation: the context is the previous persons' mean latent, S-Flow's gradients
@@ -125,40 +143,16 @@ TEST(FlowTrainTest, ResponseWithoutAContextAdapterTrains) {
   TinyModel m(0);
   Batch b;
   check_gradients(m, b, response_loss, "S-Flow without the adapter");
-  nn::AdamW adam(m.store);
   std::vector<float> dtext;
   const double before = response_loss(m, b, 99, dtext);
-  for (int step = 0; step < 150; ++step) {
-    m.store.zero_grad();
-    response_loss(m, b, 1000 + step, dtext);
-    nn::clip_grad_norm(m.store, 1.0);
-    adam.step(m.store, 2e-3f);
-  }
-  m.store.zero_grad();
+  adam_steps(m, b, response_loss);
   EXPECT_LT(response_loss(m, b, 99, dtext), 0.7 * before);
 }
 
 TEST(FlowTrainTest, StepsLowerBothLossesOnAFixedBatch) {
   TinyModel m;
   Batch b;
-  nn::AdamW adam(m.store);
-  std::vector<float> dtext;
-  const double prior_before = prior_loss(m, b, 99, dtext);
-  const double response_before = response_loss(m, b, 99, dtext);
-  for (int step = 0; step < 150; ++step) {
-    m.store.zero_grad();
-    prior_loss(m, b, step, dtext);
-    response_loss(m, b, 1000 + step, dtext);
-    nn::clip_grad_norm(m.store, 1.0);
-    adam.step(m.store, 2e-3f);
-  }
-  m.store.zero_grad();
-  const double prior_after = prior_loss(m, b, 99, dtext);
-  const double response_after = response_loss(m, b, 99, dtext);
-  EXPECT_LT(prior_after, 0.7 * prior_before);
-  EXPECT_LT(response_after, 0.7 * response_before);
-  std::printf("P-Flow loss %.3f -> %.3f, S-Flow %.3f -> %.3f\n", prior_before, prior_after,
-              response_before, response_after);
+  expect_both_losses_fall(m, b);
 }
 
 }  // namespace

@@ -209,24 +209,36 @@ TEST(GenerateTest, SameSeedSameSceneOtherSeedOtherScene) {
   EXPECT_NE(generate_scene(m.vae, m.flows, m.vocab, o).people[0].p_W, a.people[0].p_W);
 }
 
-TEST(GenerateTest, ResumedFlowTrainingEqualsAnUninterruptedRun) {
-  const ToyModel& m = toy_model();
+// P-Flow training on the toy model's corpus and VAE, for `epochs`.
+flow::FlowTrainOptions toy_prior_options(const ToyModel& m, int epochs) {
   flow::FlowTrainOptions o;
   o.stage = flow::FlowStage::kPrior;
   o.data = m.dir / "corpus";
   o.vae = m.dir / "vae.safetensors";
   o.vocab = m.dir / "toy.vocab";
   o.config = toy_flow_config();
-  o.config.train.epochs = 6;
-  o.out = m.dir / "whole";
+  o.config.train.epochs = epochs;
+  return o;
+}
+
+// The same run straight into `whole`, and into `chunks` in two (stopped after its first epoch,
+// then resumed).
+void train_whole_and_in_chunks(flow::FlowTrainOptions o, const fs::path& whole,
+                               const fs::path& chunks) {
+  o.out = whole;
   EXPECT_TRUE(flow::train_flow(o).complete);
-  o.out = m.dir / "chunks";
-  o.config.train.epochs = 6;
-  o.max_minutes = 1e-9;  // stops after its first epoch
+  o.out = chunks;
+  o.max_minutes = 1e-9;
   EXPECT_FALSE(flow::train_flow(o).complete);
   o.resume = true;
   o.max_minutes = 0;
-  EXPECT_EQ(flow::train_flow(o).epochs_done, 6);
+  EXPECT_EQ(flow::train_flow(o).epochs_done, o.config.train.epochs);
+}
+
+TEST(GenerateTest, ResumedFlowTrainingEqualsAnUninterruptedRun) {
+  const ToyModel& m = toy_model();
+  flow::FlowTrainOptions o = toy_prior_options(m, 6);
+  train_whole_and_in_chunks(o, m.dir / "whole", m.dir / "chunks");
   const flow::FlowModel whole = flow::load_flow_model(m.dir / "whole" / "flows.safetensors");
   const flow::FlowModel chunks = flow::load_flow_model(m.dir / "chunks" / "flows.safetensors");
   EXPECT_EQ(std::vector<float>(whole.prior.store.values(),
@@ -234,7 +246,7 @@ TEST(GenerateTest, ResumedFlowTrainingEqualsAnUninterruptedRun) {
             std::vector<float>(chunks.prior.store.values(),
                                chunks.prior.store.values() + chunks.prior.store.buffer_numel()));
   // the same run again without --resume is refused: it would overwrite the checkpoint
-  o.resume = false;
+  o.out = m.dir / "chunks";
   EXPECT_THROW(flow::train_flow(o), Error);
 }
 
@@ -242,22 +254,9 @@ TEST(GenerateTest, ResumedFlowTrainingEqualsAnUninterruptedRun) {
 // average, and a resumed run still equals an uninterrupted one.
 TEST(GenerateTest, FlowTrainingWithAnEmaSavesTheAverageAndResumesExactly) {
   const ToyModel& m = toy_model();
-  flow::FlowTrainOptions o;
-  o.stage = flow::FlowStage::kPrior;
-  o.data = m.dir / "corpus";
-  o.vae = m.dir / "vae.safetensors";
-  o.vocab = m.dir / "toy.vocab";
-  o.config = toy_flow_config();
-  o.config.train.epochs = 4;
+  flow::FlowTrainOptions o = toy_prior_options(m, 4);
   o.config.train.ema = 0.9f;
-  o.out = m.dir / "ema_whole";
-  EXPECT_TRUE(flow::train_flow(o).complete);
-  o.out = m.dir / "ema_chunks";
-  o.max_minutes = 1e-9;
-  EXPECT_FALSE(flow::train_flow(o).complete);
-  o.resume = true;
-  o.max_minutes = 0;
-  EXPECT_EQ(flow::train_flow(o).epochs_done, 4);
+  train_whole_and_in_chunks(o, m.dir / "ema_whole", m.dir / "ema_chunks");
 
   const auto weights = [](const flow::FlowModel& f) {
     return std::vector<float>(f.prior.store.values(),

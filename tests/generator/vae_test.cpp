@@ -363,15 +363,20 @@ TEST(VaeTest, BundledConfigsLoad) {
   }
 }
 
-TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
-  const auto dir = test::scratch_dir();
+// A small corpus of one- and two-person clips in dir / "corpus".
+void build_small_corpus(const std::filesystem::path& dir, int clips, uint64_t seed) {
   corpus::CorpusBuildOptions corpus;
   corpus.out = dir / "corpus";
-  corpus.clips = 10;
-  corpus.seed = 3;
+  corpus.clips = clips;
+  corpus.seed = seed;
   corpus.max_people = 2;
   corpus.threads = 1;
   corpus::corpus_build(corpus);
+}
+
+TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
+  const auto dir = test::scratch_dir();
+  build_small_corpus(dir, 10, 3);
 
   VaeTrainOptions o;
   o.data = dir / "corpus";
@@ -408,13 +413,7 @@ TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
 // checkpoint also the last step's weights, and a resumed run still equals an uninterrupted one.
 TEST(VaeTest, TrainingWithAnEmaSavesTheAverageAndResumesExactly) {
   const auto dir = test::scratch_dir();
-  corpus::CorpusBuildOptions corpus;
-  corpus.out = dir / "corpus";
-  corpus.clips = 6;
-  corpus.seed = 4;
-  corpus.max_people = 2;
-  corpus.threads = 1;
-  corpus::corpus_build(corpus);
+  build_small_corpus(dir, 6, 4);
 
   VaeTrainOptions o;
   o.data = dir / "corpus";
