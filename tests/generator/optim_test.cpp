@@ -255,6 +255,25 @@ TEST(OptimTest, EmaMathSwapAndCopy) {
   EXPECT_EQ(ema.state_tensors(s)[1].name, "ema.layer.bias");
 }
 
+// With warmup the decay starts at 0.1 and grows as (1 + n) / (10 + n) up to the given one: a
+// run much shorter than 1 / (1 - decay) steps still ends with an average of its late weights.
+TEST(OptimTest, EmaWarmupForgetsTheInitialWeights) {
+  ParamStore s = make_store();
+  for (int64_t j = 0; j < s.buffer_numel(); ++j) s.values()[j] = 0.f;
+  Ema plain(s, 0.999f), warm(s, 0.999f, true);
+  EXPECT_FLOAT_EQ(warm.decay_at(0), 0.1f);
+  EXPECT_FLOAT_EQ(warm.decay_at(90), 0.91f);
+  EXPECT_FLOAT_EQ(warm.decay_at(100000), 0.999f);
+  EXPECT_FLOAT_EQ(plain.decay_at(0), 0.999f);
+  for (int64_t j = 0; j < s.numel(0); ++j) s.value(0)[j] = 1.f;  // the weights move to 1
+  for (int n = 0; n < 800; ++n) {
+    plain.update(s);
+    warm.update(s);
+  }
+  EXPECT_LT(plain.value(s, 0)[0], 0.6f);  // 1 - 0.999^800: still mostly the initial 0
+  EXPECT_GT(warm.value(s, 0)[0], 0.999f);
+}
+
 // ---- training state ----
 
 struct Trainer {

@@ -240,7 +240,7 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
   const FlowTrainConfig& tc = o.config.train;
   nn::AdamW adamw(store, nn::AdamWConfig{tc.lr, 0.9f, 0.999f, 1e-8f, tc.weight_decay});
   std::optional<nn::Ema> ema;
-  if (tc.ema > 0) ema.emplace(store, tc.ema);
+  if (tc.ema > 0) ema.emplace(store, tc.ema, /*warmup=*/true);
   nn::Ema* ema_or_null = ema ? &*ema : nullptr;
   int first_epoch = 0;
   if (resumed) {

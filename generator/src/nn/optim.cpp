@@ -211,7 +211,8 @@ float cosine_lr(const CosineSchedule& s, int64_t step) {
 
 // ---- EMA ----
 
-Ema::Ema(const ParamStore& store, float decay) : decay_(decay), ema_(store.buffer_numel()) {
+Ema::Ema(const ParamStore& store, float decay, bool warmup)
+    : decay_(decay), warmup_(warmup), ema_(store.buffer_numel()) {
   assert(store.allocated());
   if (store.buffer_numel() > 0)
     std::memcpy(ema_.data(), store.values(), static_cast<size_t>(store.buffer_numel()) * 4);
@@ -221,12 +222,18 @@ void Ema::update(const ParamStore& store) {
   assert(store.buffer_numel() == ema_.size());
   const float* p = store.values();
   float* e = ema_.data();
-  const float keep = decay_;
-  const float take = 1.f - decay_;
+  const float keep = decay_at(updates_);
+  const float take = 1.f - keep;
   const int64_t n = ema_.size();
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (int64_t j = 0; j < n; ++j) e[j] = keep * e[j] + take * p[j];
   ++updates_;
+}
+
+float Ema::decay_at(int64_t updates) const {
+  if (!warmup_) return decay_;
+  const double n = static_cast<double>(updates);
+  return std::min(decay_, static_cast<float>((1.0 + n) / (10.0 + n)));
 }
 
 void Ema::swap(ParamStore& store) {

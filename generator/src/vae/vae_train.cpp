@@ -299,7 +299,7 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
   VaeModel model = make_vae_model(config, std::move(stats), true);
   VaeTrainer trainer(model);
   std::optional<nn::Ema> ema;
-  if (config.train.ema > 0) ema.emplace(model.store, config.train.ema);
+  if (config.train.ema > 0) ema.emplace(model.store, config.train.ema, /*warmup=*/true);
   nn::Ema* ema_or_null = ema ? &*ema : nullptr;
   if (resumed) {
     const auto metadata =

@@ -102,10 +102,14 @@ float cosine_lr(const CosineSchedule& schedule, int64_t step);
 
 // ---- EMA of the weights ----
 
-// ema = decay * ema + (1 - decay) * p after each update; starts as a copy of the weights.
+// ema = d * ema + (1 - d) * p after each update; starts as a copy of the weights. d = decay, or
+// with warmup d = min(decay, (1 + n) / (10 + n)) at the n-th update (n from 0): the average
+// forgets the initial weights quickly, so a run of fewer steps than 1 / (1 - decay) still ends
+// with an average of its late weights (the trainers use it; it is not part of the saved state,
+// the owner's constructor decides).
 class Ema {
  public:
-  Ema(const ParamStore& store, float decay);
+  Ema(const ParamStore& store, float decay, bool warmup = false);
 
   void update(const ParamStore& store);
 
@@ -116,6 +120,7 @@ class Ema {
   void copy_to(ParamStore& store) const;
 
   float decay() const { return decay_; }
+  float decay_at(int64_t updates) const;  // d of the update after `updates` updates
   int64_t update_count() const { return updates_; }
   float* value(const ParamStore& store, int i) { return ema_.data() + store.offset(i); }
   const float* value(const ParamStore& store, int i) const {
@@ -131,6 +136,7 @@ class Ema {
 
  private:
   float decay_;
+  bool warmup_ = false;
   int64_t updates_ = 0;
   FloatBuffer ema_;  // (buffer_numel)
 };
