@@ -187,8 +187,8 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
     fail(where, "was trained on " + std::to_string(m.word_dim) + "-d word vectors, the vocabulary has " +
                     std::to_string(word_dim));
   // a new S-Flow from the seed (as make_flow_model draws it), whatever the file holds; on a
-  // shared backbone S-Flow's own tensors start where make_flow_model put them (P-Flow's
-  // training gave them no gradient; with weight decay they shrank, so they are drawn again)
+  // shared backbone that is S-Flow's own tensors ("sflow.*" in P-Flow's store): P-Flow's
+  // training gave them no gradient, but its weight decay may have shrunk them
   nn::Rng rng(o.config.train.seed + 1);
   if (m.config.shared_backbone)
     m.prior.store.initialise(rng, "sflow.");

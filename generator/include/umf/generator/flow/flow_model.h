@@ -1,8 +1,8 @@
 // The trained flows of a UMF model: P-Flow (its text head and denoiser) and S-Flow (its text
 // head, denoiser and Context Adapter), each in a store of its own so that one trains while the
 // other stays frozen (but for the shared-backbone ablation: one store, response_store), and one
-// file for both (whisper.cpp habit: hyper-parameters in the metadata,
-// every tensor checked on load).
+// file for both (whisper.cpp habit: hyper-parameters in the metadata, every tensor checked on
+// load).
 //
 // File (safetensors): tensors "pflow.*" and "sflow.*" (flow_net.h, context_adapter.h,
 // text_encoder.h names); metadata format = "umf.flows", version, config (flow_config.h), latent

@@ -14,9 +14,10 @@
 // same windows' leaders to S-Flow's (P-Flow is not frozen: the two tasks share every update).
 //
 // With train.ema > 0 the trainer also keeps an exponential moving average of the trained stage's
-// weights (updated after every step); the validation loss and flows.safetensors use the average,
-// the checkpoint holds both (a flow model's last steps wander around the minimum the average sits
-// in, and samples from the average are cleaner).
+// weights (updated after every step, the decay warmed up: nn::Ema); the validation loss and
+// flows.safetensors use the average, the checkpoint holds both. It helps where a schedule ends
+// with the learning rate still high; at the end of a cosine decay it is the last weights to
+// within noise (docs/BENCHMARKS.md, "Generation").
 //
 // Files in `out`: checkpoint.safetensors (the trained stage's weights, AdamW moments and EMA),
 // log.jsonl (one line per epoch), config.json, flows.safetensors (both flows: the trained stage's

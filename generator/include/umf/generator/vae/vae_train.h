@@ -15,6 +15,9 @@
 // epoch. A run resumed from it continues exactly as an uninterrupted run would (same weights to
 // the bit for the same thread count), and the log keeps only the epochs the checkpoint holds.
 //
+// With train.ema > 0 the run also keeps an average of the weights (nn::Ema, its decay warmed
+// up), which the per-epoch validation and vae.safetensors use; the checkpoint holds both.
+//
 // Files in `out`: vae.safetensors (the model after the last finished epoch, vae_model.h),
 // checkpoint.safetensors, log.jsonl (one JSON object per epoch), config.json.
 #pragma once
