@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "../common/test_paths.h"
+#include "ema_check.h"
 #include "umf/generator/corpus/actions.h"
 #include "umf/generator/corpus/build.h"
 #include "umf/generator/corpus/locomotion.h"
@@ -15,7 +16,6 @@
 #include "umf/generator/data/corpus_io.h"
 #include "umf/generator/flow/flow_trainer.h"
 #include "umf/generator/generate.h"
-#include "umf/generator/nn/safetensors.h"
 #include "umf/generator/text/vocab.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/error.h"
@@ -267,20 +267,8 @@ TEST(GenerateTest, FlowTrainingWithAnEmaSavesTheAverageAndResumesExactly) {
   EXPECT_EQ(weights(whole),
             weights(flow::load_flow_model(m.dir / "ema_chunks" / "flows.safetensors")));
   // the checkpoint's own weights are the last step's, its "ema." tensors the file's
-  const nn::SafetensorsFile checkpoint =
-      nn::safetensors_read(m.dir / "ema_whole" / "checkpoint.safetensors");
-  const nn::ParamStore& store = whole.prior.store;
-  int differing = 0;
-  for (int i = 0; i < store.size(); ++i) {
-    const nn::SafetensorsEntry* last = checkpoint.find(store.name(i));
-    const nn::SafetensorsEntry* average = checkpoint.find("ema." + store.name(i));
-    ASSERT_NE(last, nullptr) << store.name(i);
-    ASSERT_NE(average, nullptr) << store.name(i);
-    const std::vector<float> file(store.value(i), store.value(i) + store.numel(i));
-    EXPECT_EQ(checkpoint.read(*average), file) << store.name(i);
-    differing += checkpoint.read(*last) != file;
-  }
-  EXPECT_GT(differing, store.size() / 2);
+  test::expect_model_holds_the_average(whole.prior.store,
+                                       m.dir / "ema_whole" / "checkpoint.safetensors");
 }
 
 // The shared-backbone ablation end to end on a small multi-person corpus: P-Flow trains as

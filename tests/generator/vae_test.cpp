@@ -6,11 +6,11 @@
 #include <fstream>
 
 #include "cli_run.h"
+#include "ema_check.h"
 #include "errors.h"
 #include "fixtures.h"
 #include "test_paths.h"
 #include "umf/generator/corpus/build.h"
-#include "umf/generator/nn/safetensors.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/io.h"
 
@@ -434,20 +434,7 @@ TEST(VaeTest, TrainingWithAnEmaSavesTheAverageAndResumesExactly) {
 
   const VaeModel model = load_vae_model(dir / "straight" / "vae.safetensors");
   EXPECT_EQ(model.config.train.ema, 0.9f);
-  const nn::SafetensorsFile checkpoint =
-      nn::safetensors_read(dir / "straight" / "checkpoint.safetensors");
-  int differing = 0;
-  for (int i = 0; i < model.store.size(); ++i) {
-    const nn::SafetensorsEntry* last = checkpoint.find(model.store.name(i));
-    const nn::SafetensorsEntry* average = checkpoint.find("ema." + model.store.name(i));
-    ASSERT_NE(last, nullptr) << model.store.name(i);
-    ASSERT_NE(average, nullptr) << model.store.name(i);
-    const std::vector<float> file(model.store.value(i),
-                                  model.store.value(i) + model.store.numel(i));
-    EXPECT_EQ(checkpoint.read(*average), file) << model.store.name(i);
-    differing += checkpoint.read(*last) != file;
-  }
-  EXPECT_GT(differing, model.store.size() / 2);
+  test::expect_model_holds_the_average(model.store, dir / "straight" / "checkpoint.safetensors");
 }
 
 }  // namespace
