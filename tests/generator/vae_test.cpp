@@ -11,6 +11,7 @@
 #include "fixtures.h"
 #include "test_paths.h"
 #include "umf/generator/corpus/build.h"
+#include "umf/generator/vae/vae_roundtrip.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/io.h"
 
@@ -295,6 +296,36 @@ TEST(VaeTest, WindowFramesPutTheLeaderAtTheOriginFacingForward) {
             f.block(row, kFeatureRotOffset, 20, kFeatureRotDim + kFeatureContactDim));
   from_window_frame(w.data(), w.rows(), frame);
   EXPECT_TRUE(w.isApprox(f.middleRows(row, 20), 1e-5f));
+}
+
+TEST(VaeTest, ReconstructionWindowsAreFullLengthAndOverlapByHalf) {
+  const VaeConfig c = tiny_config();  // crop_frames 40
+  const int W = c.train.crop_frames;
+  for (const int64_t rows : {2, 39, 40, 41, 60, 61, 81, 100, 123, 300}) {
+    SCOPED_TRACE(rows);
+    const auto windows = vae_blend_windows(c, rows);
+    ASSERT_FALSE(windows.empty());
+    EXPECT_EQ(windows.front().first, 0);
+    EXPECT_EQ(windows.back().first + windows.back().second, rows);
+    std::vector<int> cover(static_cast<size_t>(rows), 0);
+    for (size_t k = 0; k < windows.size(); ++k) {
+      const auto [start, length] = windows[k];
+      EXPECT_EQ(length, std::min<int64_t>(rows, W));  // never a short window the model never saw
+      if (k > 0) {
+        EXPECT_GT(start, windows[k - 1].first);
+        EXPECT_LE(start - windows[k - 1].first, W / 2);  // every seam is inside another window
+      }
+      for (int i = 0; i < length; ++i) ++cover[static_cast<size_t>(start + i)];
+    }
+    for (const int n : cover) {
+      EXPECT_GE(n, 1);
+      EXPECT_LE(n, 3);
+    }
+  }
+  // the partition the statistics use: consecutive, the last one shorter
+  const auto parts = vae_windows(c, 100);
+  ASSERT_EQ(parts.size(), 3u);
+  EXPECT_EQ(parts[2], (std::pair<int64_t, int>{80, 20}));
 }
 
 TEST(VaeTest, ModelFileRoundTripsBitForBitAndRefusesAnotherConfig) {

@@ -13,13 +13,20 @@ namespace {
 
 constexpr int F = kFeatureDim;
 
-// The decoded features of one sequence, window by window, each in the frame of the leader
-// (person 0) at its first row (vae_train.h).
+// How much a window's decoded row `i` (of `rows`) counts where windows overlap: least at its
+// edges, which see the least context, so the seams fade from one window into the next.
+float blend_weight(int i, int rows) {
+  return std::min(static_cast<float>(i) + 0.5f, static_cast<float>(rows - i) - 0.5f);
+}
+
+// The decoded features of one sequence, window by window (vae_blend_windows), each in the
+// frame of the leader (person 0) at its first row (vae_train.h), overlapping rows averaged.
 FeatureMatrix reconstruct(const VaeModel& model, const FeatureMatrix& features,
                           const FeatureMatrix& leader) {
-  FeatureMatrix out(features.rows(), F);
+  FeatureMatrix out = FeatureMatrix::Zero(features.rows(), F);
+  std::vector<float> weight_sum(static_cast<size_t>(features.rows()), 0.0f);
   VaeActs acts;
-  for (const auto& [start, rows] : vae_windows(model.config, features.rows())) {
+  for (const auto& [start, rows] : vae_blend_windows(model.config, features.rows())) {
     const std::vector<WindowFrame> frame = {window_frame(leader, start)};
     const VaeBatch batch = make_batch({&features}, {start}, {rows}, model.stats, &frame);
     vae_encode(acts, batch.x.data(), batch.lengths.data(), model.store, model.vae, 1, rows, false,
@@ -27,9 +34,15 @@ FeatureMatrix reconstruct(const VaeModel& model, const FeatureMatrix& features,
     vae_decode(acts, acts.z.data(), batch.lengths.data(), model.store, model.vae, 1, rows, {});
     denormalise_features(acts.out.data(), rows, model.stats);
     from_window_frame(acts.out.data(), rows, frame[0]);
-    std::copy(acts.out.begin(), acts.out.begin() + static_cast<size_t>(rows) * F,
-              out.data() + start * F);
+    for (int i = 0; i < rows; ++i) {
+      const float w = blend_weight(i, rows);
+      const float* row = acts.out.data() + static_cast<size_t>(i) * F;
+      float* dst = out.data() + (start + i) * F;
+      for (int k = 0; k < F; ++k) dst[k] += w * row[k];
+      weight_sum[static_cast<size_t>(start + i)] += w;
+    }
   }
+  for (int64_t t = 0; t < out.rows(); ++t) out.row(t) /= weight_sum[static_cast<size_t>(t)];
   return out;
 }
 
@@ -52,6 +65,16 @@ std::vector<std::pair<int64_t, int>> vae_windows(const VaeConfig& config, int64_
   std::vector<std::pair<int64_t, int>> out;
   for (int64_t start = 0; start < rows; start += window)
     out.push_back({start, static_cast<int>(std::min<int64_t>(window, rows - start))});
+  return out;
+}
+
+std::vector<std::pair<int64_t, int>> vae_blend_windows(const VaeConfig& config, int64_t rows) {
+  const int window = config.train.crop_frames;
+  if (rows <= window) return {{0, static_cast<int>(rows)}};
+  const int hop = std::max(1, window / 2);
+  std::vector<std::pair<int64_t, int>> out;
+  for (int64_t start = 0; start + window < rows; start += hop) out.push_back({start, window});
+  out.push_back({rows - window, window});
   return out;
 }
 

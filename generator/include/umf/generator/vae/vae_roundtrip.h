@@ -1,9 +1,11 @@
 // Encoding and decoding whole scenes with a trained VAE (`umf vae roundtrip`).
 //
 // Every person is resampled to the model's fps, turned into features in person 0's canonical
-// frame (features.h), cut into consecutive windows of the length the model was trained on
-// (config.train.crop_frames rows: its positional embeddings beyond that never saw data), each
-// window encoded deterministically (z = mu) and decoded; the decoded positions are turned back
+// frame (features.h), cut into windows of the length the model was trained on
+// (config.train.crop_frames rows: its positional embeddings beyond that never saw data, and it
+// never saw a window much shorter), overlapping by half (vae_blend_windows), each window encoded
+// deterministically (z = mu) and decoded, overlapping rows averaged with weights that fall to
+// the windows' edges (so no seam jumps); the decoded positions are turned back
 // into the world frame and resampled to the input's fps and length. The error is the mean joint
 // position error against the input, per person and over the scene, in millimetres.
 #pragma once
@@ -24,7 +26,13 @@ struct RoundtripResult {
 // Throws Error for a scene whose persons have fewer than 3 frames at the model's fps.
 RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene);
 
-// The windows (first row, rows) a sequence of `rows` feature rows is cut into.
+// The windows (first row, rows) a sequence of `rows` feature rows is cut into, one after the
+// other, the last one shorter (feature statistics and the training's validation).
 std::vector<std::pair<int64_t, int>> vae_windows(const VaeConfig& config, int64_t rows);
+
+// The windows a sequence is reconstructed from: every one crop_frames rows long (or the whole
+// sequence, if shorter), starting every crop_frames / 2 rows, the last one ending at the
+// sequence's end; every row is covered by one to three windows.
+std::vector<std::pair<int64_t, int>> vae_blend_windows(const VaeConfig& config, int64_t rows);
 
 }  // namespace umf::vae
