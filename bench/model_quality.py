@@ -94,6 +94,7 @@ def main():
     ap.add_argument("--clips", type=int, default=40, help="test clips to score (default 40)")
     ap.add_argument("--seeds", default="1,2,3", help="generation seeds (default 1,2,3)")
     ap.add_argument("--no-vae", action="store_true", help="skip 1. and 2. (a flows-only check)")
+    ap.add_argument("--no-prompts", action="store_true", help="skip 3. (a folder with a VAE only)")
     a = ap.parse_args()
     try:
         seeds = [int(s) for s in a.seeds.split(",")]
@@ -120,7 +121,10 @@ def main():
             for k in SCORES:
                 print(f"  {k:16s} {rt[k]:9.2f}   (the clips as they are: {own[k]:.2f})")
             figures["roundtrip"] = rt
-            figures["corpus"] = own
+            figures["corpus_clips"] = own
+        if a.no_prompts:
+            print(json.dumps(figures))
+            return
         print("generation (umf generate; the row: seed %d):" % seeds[0])
         print("| prompt | N | pelvis path (m) | pelvis height (m) | penetration mm | float mm | skate mm | verdict |")
         print("|---|---|---|---|---|---|---|---|")
