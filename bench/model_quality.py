@@ -70,7 +70,7 @@ def reconstruction_error(umf, model, corpus, ids, work):
     pattern = re.compile(r"reconstruction error ([0-9.]+) mm .*?(\d+) person\(s\), (\d+) frames")
     for clip in ids:
         cmd = [umf, "vae", "roundtrip", f"{corpus}/motions/{clip}.npz", "--out",
-               f"{work}/{clip}.npz"] + (["--model", model] if model else [])
+               f"{work}/{clip}.npz"] + (["--model", f"{model}/vae.safetensors"] if model else [])
         m = pattern.search(run(cmd))
         if not m:
             fail(clip, "umf vae roundtrip printed no reconstruction error")
@@ -89,7 +89,9 @@ def pelvis_figures(scene):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--umf", default="build/umf", help="the umf binary (default build/umf)")
-    ap.add_argument("--model", default=None, help="model folder (default the bundled one)")
+    ap.add_argument("--model", default=None,
+                    help="model folder with vae.safetensors (and flows.safetensors for 3.; "
+                         "default the bundled one)")
     ap.add_argument("--corpus", default="out/corpus", help="corpus with a test split")
     ap.add_argument("--clips", type=int, default=40, help="test clips to score (default 40)")
     ap.add_argument("--seeds", default="1,2,3", help="generation seeds (default 1,2,3)")
