@@ -86,6 +86,34 @@ def pelvis_figures(scene):
     return path_m, float(p_W[:, :, 2].min()), float(p_W[:, :, 2].max())
 
 
+def generation_figures(a, seeds, work, figures):
+    print("generation (umf generate; the row: seed %d):" % seeds[0])
+    print("| prompt | N | pelvis path (m) | pelvis height (m) | penetration mm | float mm | skate mm | verdict |")
+    print("|---|---|---|---|---|---|---|---|")
+    reports, plausible = [], 0
+    for i, (prompt, people) in enumerate(PROMPTS):
+        for seed in seeds:
+            scene = f"{work}/p{i}_s{seed}.npz"
+            run([a.umf, "generate", "--text", prompt, "--people", str(people), "--seed",
+                 str(seed), "--out", scene] + (["--model", a.model] if a.model else []))
+            r = score(a.umf, scene, f"{work}/p{i}_s{seed}.json")
+            reports.append(r)
+            plausible += r["verdict"] == "plausible"
+            if seed == seeds[0]:
+                path_m, low, high = pelvis_figures(scene)
+                s = mean_scores([r])
+                print(f"| {prompt} | {people} | {path_m:.2f} | {low:.2f}..{high:.2f} | "
+                      f"{s['penetration_mm']:.1f} | {s['float_mm']:.1f} | "
+                      f"{s['skate_mm']:.1f} | {r['verdict']} |")
+    gen = mean_scores(reports)
+    print(f"over {len(reports)} scenes (seeds {a.seeds}), means over persons: " +
+          ", ".join(f"{k} {gen[k]:.2f}" for k in SCORES) +
+          f"; {plausible} of {len(reports)} plausible")
+    figures["generated"] = gen
+    figures["plausible"] = plausible
+    figures["scenes"] = len(reports)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--umf", default="build/umf", help="the umf binary (default build/umf)")
@@ -102,6 +130,8 @@ def main():
         seeds = [int(s) for s in a.seeds.split(",")]
     except ValueError:
         fail("--seeds", f"'{a.seeds}' is not a comma-separated list of integers")
+    if a.clips < 1:
+        fail("--clips", f"{a.clips}: at least one test clip is needed")
     split = os.path.join(a.corpus, "test.txt")
     if not os.path.isfile(split):
         fail(split, "no test split (build a corpus with `umf corpus build`)")
@@ -124,34 +154,8 @@ def main():
                 print(f"  {k:16s} {rt[k]:9.2f}   (the clips as they are: {own[k]:.2f})")
             figures["roundtrip"] = rt
             figures["corpus_clips"] = own
-        if a.no_prompts:
-            print(json.dumps(figures))
-            return
-        print("generation (umf generate; the row: seed %d):" % seeds[0])
-        print("| prompt | N | pelvis path (m) | pelvis height (m) | penetration mm | float mm | skate mm | verdict |")
-        print("|---|---|---|---|---|---|---|---|")
-        reports, plausible = [], 0
-        for i, (prompt, people) in enumerate(PROMPTS):
-            for seed in seeds:
-                scene = f"{work}/p{i}_s{seed}.npz"
-                run([a.umf, "generate", "--text", prompt, "--people", str(people), "--seed",
-                     str(seed), "--out", scene] + (["--model", a.model] if a.model else []))
-                r = score(a.umf, scene, f"{work}/p{i}_s{seed}.json")
-                reports.append(r)
-                plausible += r["verdict"] == "plausible"
-                if seed == seeds[0]:
-                    path_m, low, high = pelvis_figures(scene)
-                    s = mean_scores([r])
-                    print(f"| {prompt} | {people} | {path_m:.2f} | {low:.2f}..{high:.2f} | "
-                          f"{s['penetration_mm']:.1f} | {s['float_mm']:.1f} | "
-                          f"{s['skate_mm']:.1f} | {r['verdict']} |")
-        gen = mean_scores(reports)
-        print(f"over {len(reports)} scenes (seeds {a.seeds}), means over persons: " +
-              ", ".join(f"{k} {gen[k]:.2f}" for k in SCORES) +
-              f"; {plausible} of {len(reports)} plausible")
-        figures["generated"] = gen
-        figures["plausible"] = plausible
-        figures["scenes"] = len(reports)
+        if not a.no_prompts:
+            generation_figures(a, seeds, work, figures)
     print(json.dumps(figures))
 
 
