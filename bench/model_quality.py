@@ -3,6 +3,7 @@
 report them, from the `umf` binary alone.
 
   bench/model_quality.py [--model DIR] [--corpus out/corpus] [--clips 40] [--seeds 1,2,3]
+                         [--input-limit S]
 
 1. VAE: `umf vae roundtrip` of every clip of the corpus' test split; the mean joint position
    error pooled over person-frames (each clip's error weighted by persons x frames).
@@ -65,12 +66,14 @@ def mean_scores(reports):
     return {k: float(np.mean([p[k] for p in persons])) for k in SCORES}
 
 
-def reconstruction_error(umf, model, corpus, ids, work):
+def reconstruction_error(umf, model, corpus, ids, work, input_limit):
     total = weight = 0.0
     pattern = re.compile(r"reconstruction error ([0-9.]+) mm .*?(\d+) person\(s\), (\d+) frames")
     for clip in ids:
         cmd = [umf, "vae", "roundtrip", f"{corpus}/motions/{clip}.npz", "--out",
-               f"{work}/{clip}.npz"] + (["--model", f"{model}/vae.safetensors"] if model else [])
+               f"{work}/{clip}.npz"] + (["--model", model] if model else [])
+        if input_limit is not None:
+            cmd += ["--input-limit", str(input_limit)]
         m = pattern.search(run(cmd))
         if not m:
             fail(clip, "umf vae roundtrip printed no reconstruction error")
@@ -123,6 +126,8 @@ def main():
     ap.add_argument("--corpus", default="out/corpus", help="corpus with a test split")
     ap.add_argument("--clips", type=int, default=40, help="test clips to score (default 40)")
     ap.add_argument("--seeds", default="1,2,3", help="generation seeds (default 1,2,3)")
+    ap.add_argument("--input-limit", type=float, default=None,
+                    help="umf vae roundtrip's --input-limit (default its own)")
     ap.add_argument("--no-vae", action="store_true", help="skip 1. and 2. (a flows-only check)")
     ap.add_argument("--no-prompts", action="store_true", help="skip 3. (a folder with a VAE only)")
     a = ap.parse_args()
@@ -142,7 +147,8 @@ def main():
     figures = {"model": a.model or "bundled", "corpus": a.corpus}
     with tempfile.TemporaryDirectory(prefix="umf-quality-") as work:
         if not a.no_vae:
-            err, samples = reconstruction_error(a.umf, a.model, a.corpus, ids, work)
+            err, samples = reconstruction_error(a.umf, a.model, a.corpus, ids, work,
+                                                a.input_limit)
             print(f"VAE: corpus test split ({len(ids)} clips, {samples} person-frames): {err:.1f} mm")
             figures["test_split_mm"] = err
             first = ids[: a.clips]

@@ -1,7 +1,7 @@
 // `umf train vae --data DIR --config CONF --out DIR [--resume] [--epochs E] [--max-minutes M]`:
 // trains the UMF motion VAE (generator/include/umf/generator/vae/vae_train.h), and
-// `umf vae roundtrip SCENE.npz [--model FILE] --out REC.npz`: encodes and decodes every person of
-// a scene and prints the reconstruction error.
+// `umf vae roundtrip SCENE.npz [--model FILE|DIR] [--input-limit S] --out REC.npz`: encodes and
+// decodes every person of a scene and prints the reconstruction error.
 #include <omp.h>
 
 #include <cstdio>
@@ -29,7 +29,15 @@ struct TrainVaeOptions {
 
 struct RoundtripOptions {
   std::string in, model, out;
+  float input_limit_std = vae::RoundtripOptions{}.input_limit_std;
 };
+
+// --model names the VAE file or a model folder holding vae.safetensors (as `umf generate`'s).
+fs::path vae_model_path(const std::string& model) {
+  if (model.empty()) return bundled_model_path("umf-small/vae.safetensors");
+  if (fs::is_directory(model)) return fs::path(model) / "vae.safetensors";
+  return model;
+}
 
 int run_train_vae(const TrainVaeOptions& o) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
@@ -69,11 +77,10 @@ int run_train_vae(const TrainVaeOptions& o) {
 }
 
 int run_roundtrip(const RoundtripOptions& o) {
-  const fs::path model_path =
-      o.model.empty() ? bundled_model_path("umf-small/vae.safetensors") : fs::path(o.model);
+  const fs::path model_path = vae_model_path(o.model);
   const vae::VaeModel model = vae::load_vae_model(model_path);
   const Scene scene = scene_read(o.in);
-  const vae::RoundtripResult r = vae::vae_roundtrip(model, scene);
+  const vae::RoundtripResult r = vae::vae_roundtrip(model, scene, {o.input_limit_std});
   for (size_t n = 0; n < r.person_error_mm.size(); ++n)
     std::printf("person %zu: mean joint position error %.1f mm\n", n, r.person_error_mm[n]);
   std::printf("reconstruction error %.1f mm (%s, %d person(s), %lld frames at %g fps)\n",
@@ -81,6 +88,7 @@ int run_roundtrip(const RoundtripOptions& o) {
               static_cast<long long>(scene.num_frames()), scene.fps());
   Scene out = r.scene;
   out.extra_meta["vae_roundtrip"] = {{"model", model_path.string()},
+                                     {"input_limit_std", o.input_limit_std},
                                      {"error_mm", r.error_mm},
                                      {"person_error_mm", r.person_error_mm}};
   write_scene_and_report(o.out, out);
@@ -124,7 +132,13 @@ void register_vae(Registry& registry) {
                    [r] { return run_roundtrip(*r); });
   roundtrip->add_option("scene", r->in, "Scene file (.npz)")->required();
   roundtrip->add_option("--model", r->model,
-                        "VAE model file (default the bundled models/umf-small/vae.safetensors)");
+                        "VAE model file, or a model folder with vae.safetensors (default the "
+                        "bundled models/umf-small)");
+  roundtrip->add_option("--input-limit", r->input_limit_std,
+                        "Clamp the normalised input features to +-this many standard deviations "
+                        "of the training data before encoding (0: no clamp)")
+      ->check(CLI::Range(0.0f, 1e6f))
+      ->capture_default_str();
   roundtrip->add_option("--out", r->out, "Reconstructed scene (.npz)")->required();
 }
 

@@ -64,6 +64,21 @@ TEST(VaeCliTest, TrainsResumesAndRoundTrips) {
   EXPECT_EQ(rec.num_frames(), scene.num_frames());
   EXPECT_EQ(rec.fps(), 20.0);
   EXPECT_TRUE(rec.extra_meta.contains("vae_roundtrip"));
+
+  // --model also takes the model folder; a clamp far outside the training range changes
+  // nothing for a corpus clip, a tight one changes the reconstruction
+  const auto roundtrip = [&](const std::string& args) {
+    const RunResult run = run_umf("vae roundtrip " + (dir / "at20.npz").string() + " " + args +
+                                      " --out " + (dir / "rec2.npz").string(),
+                                  dir);
+    EXPECT_EQ(run.exit_code, 0) << args << " -> " << run.err;
+    return scene_read(dir / "rec2.npz").people[0].p_W;
+  };
+  const std::vector<float> from_file = rec.people[0].p_W;
+  EXPECT_EQ(roundtrip("--model " + out), from_file);
+  EXPECT_EQ(roundtrip("--model " + out + " --input-limit 1000"), from_file);
+  EXPECT_NE(roundtrip("--model " + out + " --input-limit 0.05"), from_file);
+  EXPECT_EQ(scene_read(dir / "rec2.npz").extra_meta["vae_roundtrip"]["input_limit_std"], 0.05f);
 }
 
 TEST(VaeCliTest, BadInputIsAOneLineError) {
@@ -88,6 +103,12 @@ TEST(VaeCliTest, BadInputIsAOneLineError) {
     EXPECT_NE(r.err.find(c.error), std::string::npos) << c.args << " -> " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   }
+  // a negative clamp is a usage error (exit 2), naming the option
+  const RunResult r = run_umf("vae roundtrip " + (dir / "scene.npz").string() +
+                                  " --input-limit -1 --out " + (dir / "r.npz").string(),
+                              dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--input-limit: Value -1 not in range"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "r.npz"));
 }
 

@@ -273,6 +273,22 @@ TEST(VaeTest, TinyVaeOverfitsFourRealClips) {
   EXPECT_LT(after, 10.0) << "from " << before << " mm";
 }
 
+// The input clamp of the round trip: none by default, one far outside the data changes nothing,
+// a tight one changes the reconstruction, and a negative or NaN one is refused.
+TEST(VaeTest, RoundTripInputLimitClampsOnlyOutOfRangeFeatures) {
+  UMF_REQUIRE_SHARED_DATA();
+  Scene s;
+  s.people.push_back(motion_crop(motion_resample(test::humanml3d_fixture_W(), 30.0), 0, 60));
+  VaeConfig c = tiny_config();
+  const VaeModel m = make_vae_model(c, unit_stats(), true);
+  const std::vector<float> plain = vae_roundtrip(m, s).scene.people[0].p_W;
+  EXPECT_EQ(vae_roundtrip(m, s, {1e6f}).scene.people[0].p_W, plain);
+  EXPECT_NE(vae_roundtrip(m, s, {0.01f}).scene.people[0].p_W, plain);
+  for (const float bad : {-1.f, std::nanf("")})
+    EXPECT_NE(error_of([&] { vae_roundtrip(m, s, {bad}); }).find("input limit"),
+              std::string::npos);
+}
+
 TEST(VaeTest, WindowFramesPutTheLeaderAtTheOriginFacingForward) {
   UMF_REQUIRE_SHARED_DATA();
   Scene s;

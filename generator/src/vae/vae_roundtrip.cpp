@@ -22,13 +22,15 @@ float blend_weight(int i, int rows) {
 // The decoded features of one sequence, window by window (vae_blend_windows), each in the
 // frame of the leader (person 0) at its first row (vae_train.h), overlapping rows averaged.
 FeatureMatrix reconstruct(const VaeModel& model, const FeatureMatrix& features,
-                          const FeatureMatrix& leader) {
+                          const FeatureMatrix& leader, float input_limit_std) {
   FeatureMatrix out = FeatureMatrix::Zero(features.rows(), F);
   std::vector<float> weight_sum(static_cast<size_t>(features.rows()), 0.0f);
   VaeActs acts;
   for (const auto& [start, rows] : vae_blend_windows(model.config, features.rows())) {
     const std::vector<WindowFrame> frame = {window_frame(leader, start)};
-    const VaeBatch batch = make_batch({&features}, {start}, {rows}, model.stats, &frame);
+    VaeBatch batch = make_batch({&features}, {start}, {rows}, model.stats, &frame);
+    if (input_limit_std > 0)
+      for (float& x : batch.x) x = std::clamp(x, -input_limit_std, input_limit_std);
     vae_encode(acts, batch.x.data(), batch.lengths.data(), model.store, model.vae, 1, rows, false,
                {}, nullptr);
     vae_decode(acts, acts.z.data(), batch.lengths.data(), model.store, model.vae, 1, rows, {});
@@ -78,7 +80,10 @@ std::vector<std::pair<int64_t, int>> vae_blend_windows(const VaeConfig& config, 
   return out;
 }
 
-RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene) {
+RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene,
+                              const RoundtripOptions& options) {
+  if (!(options.input_limit_std >= 0) || !std::isfinite(options.input_limit_std))
+    fail("vae roundtrip", "the input limit must be a finite number of standard deviations >= 0");
   Scene resampled = scene;
   for (Motion& m : resampled.people)
     if (std::abs(m.fps - model.config.fps) > 1e-9) m = motion_resample(m, model.config.fps);
@@ -95,8 +100,9 @@ RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene) {
   double sum = 0;
   int64_t count = 0;
   for (int n = 0; n < scene.num_people(); ++n) {
-    const Motion decoded =
-        motion_from_features(reconstruct(model, features[n], features[0]), frame, model.config.fps);
+    const FeatureMatrix rec =
+        reconstruct(model, features[n], features[0], options.input_limit_std);
+    const Motion decoded = motion_from_features(rec, frame, model.config.fps);
     Motion back = at_rate(decoded, scene.fps(), scene.num_frames());
     const Motion& in = scene.people[n];
     double person = 0;

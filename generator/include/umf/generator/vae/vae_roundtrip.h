@@ -8,6 +8,12 @@
 // the windows' edges (so no seam jumps); the decoded positions are turned back
 // into the world frame and resampled to the input's fps and length. The error is the mean joint
 // position error against the input, per person and over the scene, in millimetres.
+//
+// Motion unlike the training data (real motion capture against a procedural corpus) can have
+// features many standard deviations from the training mean in dimensions the corpus barely
+// varies; the encoder never saw such values and maps them far outside its latent distribution.
+// So every normalised input feature is clamped to +-input_limit_std before encoding: the
+// encoder sees the nearest motion within the training range instead.
 #pragma once
 
 #include <vector>
@@ -23,8 +29,14 @@ struct RoundtripResult {
   double error_mm = 0;                 // over all persons and frames
 };
 
-// Throws Error for a scene whose persons have fewer than 3 frames at the model's fps.
-RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene);
+struct RoundtripOptions {
+  float input_limit_std = 0;  // clamp of the normalised input features; 0: none
+};
+
+// Throws Error for a scene whose persons have fewer than 3 frames at the model's fps, or a
+// negative or non-finite input limit.
+RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene,
+                              const RoundtripOptions& options = {});
 
 // The windows (first row, rows) a sequence of `rows` feature rows is cut into, one after the
 // other, the last one shorter (feature statistics and the training's validation).
