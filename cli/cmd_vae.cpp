@@ -49,9 +49,8 @@ int run_train_vae(const TrainVaeOptions& o) {
   options.resume = o.resume;
   options.max_minutes = o.max_minutes;
   options.eval_sequences = o.eval_sequences;
-  std::printf("training %s on %s into %s%s\n",
-              vae::vae_config_summary(options.config).c_str(), o.data.c_str(), o.out.c_str(),
-              o.resume ? " (resuming)" : "");
+  std::printf("training %s on %s into %s%s\n", vae::vae_config_summary(options.config).c_str(),
+              o.data.c_str(), o.out.c_str(), o.resume ? " (resuming)" : "");
   std::fflush(stdout);
   std::optional<ProgressBar> bar;  // one per epoch
   vae::VaeTrainCallbacks callbacks;
@@ -61,12 +60,13 @@ int run_train_vae(const TrainVaeOptions& o) {
   };
   callbacks.on_epoch = [&](const vae::VaeEpochReport& r) {
     bar.reset();
-    std::printf("epoch %d/%d: loss %.4f (reconstruction %.4f, kl %.2e, position %.2e, trajectory %.2e, velocity "
-                "%.2e, bones %.2e, feet %.2e), gradient norm %.3g, lr %.2e, validation %.1f mm, %.0f s\n",
-                r.epoch, r.epochs, r.loss.total, r.loss.reconstruction, r.loss.kl,
-                r.loss.position, r.loss.trajectory, r.loss.velocity, r.loss.bone_length, r.loss.foot_contact,
-                r.grad_norm, r.lr,
-                r.val_mpjpe_mm, r.seconds);
+    std::printf(
+        "epoch %d/%d: loss %.4f (reconstruction %.4f, kl %.2e, position %.2e, trajectory %.2e, "
+        "velocity "
+        "%.2e, bones %.2e, feet %.2e), gradient norm %.3g, lr %.2e, validation %.1f mm, %.0f s\n",
+        r.epoch, r.epochs, r.loss.total, r.loss.reconstruction, r.loss.kl, r.loss.position,
+        r.loss.trajectory, r.loss.velocity, r.loss.bone_length, r.loss.foot_contact, r.grad_norm,
+        r.lr, r.val_mpjpe_mm, r.seconds);
     std::fflush(stdout);
   };
   const vae::VaeTrainResult result = vae::train_vae(options, callbacks);
@@ -105,19 +105,22 @@ void register_vae(Registry& registry) {
   vae_cmd->add_option("--data", t->data, "Dataset folder (umf corpus, HumanML3D or InterHuman)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  vae_cmd->add_option("--config", t->config,
-                      "Config file, or a bundled config's name (umf-small, umf-paper, "
-                      "umf-release, ablation-single-token, ablation-no-adapter)")
+  vae_cmd
+      ->add_option("--config", t->config,
+                   "Config file, or a bundled config's name (umf-small, umf-paper, "
+                   "umf-release, ablation-single-token, ablation-no-adapter)")
       ->default_val("umf-small");
   vae_cmd->add_option("--out", t->out, "Output folder (model, checkpoint, log)")->required();
   vae_cmd->add_flag("--resume", t->resume, "Continue the run in --out from its checkpoint");
   vae_cmd->add_option("--epochs", t->epochs, "Total epochs (default the config's)")
       ->check(CLI::Range(1, 100000));
-  vae_cmd->add_option("--max-minutes", t->max_minutes,
-                      "Stop after the epoch in which this many minutes passed (resume later)")
+  vae_cmd
+      ->add_option("--max-minutes", t->max_minutes,
+                   "Stop after the epoch in which this many minutes passed (resume later)")
       ->check(CLI::Range(0.0, 1e6));
-  vae_cmd->add_option("--eval-sequences", t->eval_sequences,
-                      "Validation sequences for the per-epoch error (0: none)")
+  vae_cmd
+      ->add_option("--eval-sequences", t->eval_sequences,
+                   "Validation sequences for the per-epoch error (0: none)")
       ->default_val(64)
       ->check(CLI::Range(0, 1000000));
   vae_cmd->add_option("--threads", t->threads, "OpenMP threads (default: all cores)")
@@ -134,9 +137,10 @@ void register_vae(Registry& registry) {
   roundtrip->add_option("--model", r->model,
                         "VAE model file, or a model folder with vae.safetensors (default the "
                         "bundled models/umf-small)");
-  roundtrip->add_option("--input-limit", r->input_limit_std,
-                        "Clamp the normalised input features to +-this many standard deviations "
-                        "of the training data before encoding (0: no clamp)")
+  roundtrip
+      ->add_option("--input-limit", r->input_limit_std,
+                   "Clamp the normalised input features to +-this many standard deviations "
+                   "of the training data before encoding (0: no clamp)")
       ->check(CLI::Range(0.0f, 1e6f))
       ->capture_default_str();
   roundtrip->add_option("--out", r->out, "Reconstructed scene (.npz)")->required();

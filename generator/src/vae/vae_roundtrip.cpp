@@ -100,8 +100,7 @@ RoundtripResult vae_roundtrip(const VaeModel& model, const Scene& scene,
   double sum = 0;
   int64_t count = 0;
   for (int n = 0; n < scene.num_people(); ++n) {
-    const FeatureMatrix rec =
-        reconstruct(model, features[n], features[0], options.input_limit_std);
+    const FeatureMatrix rec = reconstruct(model, features[n], features[0], options.input_limit_std);
     const Motion decoded = motion_from_features(rec, frame, model.config.fps);
     Motion back = at_rate(decoded, scene.fps(), scene.num_frames());
     const Motion& in = scene.people[n];
