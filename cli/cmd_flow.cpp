@@ -35,7 +35,7 @@ struct GenerateCliOptions {
   std::string text, model, vocab, out, solver = "euler";
   int people = 2, prior_steps = 50, response_steps = 10;
   uint64_t seed = 1;
-  double seconds = 0, cfg = 3;
+  double seconds = 0, cfg = 3, stage_ratio = 2;
   bool no_foot_lock = false;
 };
 
@@ -180,6 +180,7 @@ int run_generate(const GenerateCliOptions& o) {
   g.seed = o.seed;
   g.seconds = o.seconds;
   g.budget.prior_steps = o.prior_steps;
+  g.budget.stage_ratio = o.stage_ratio;
   g.budget.response_steps = o.response_steps;
   g.budget.solver = flow::parse_solver(o.solver, "--solver");
   g.budget.cfg = static_cast<float>(o.cfg);
@@ -269,6 +270,11 @@ void register_flow(Registry& registry) {
   generate->add_option("--prior-steps", g->prior_steps, "P-Flow steps over all pyramid stages")
       ->default_val(50)
       ->check(CLI::Range(1, 100000));
+  generate
+      ->add_option("--stage-ratio", g->stage_ratio,
+                   "P-Flow steps of a pyramid stage over those of the next finer one")
+      ->default_val(flow::SamplerBudget{}.stage_ratio)
+      ->check(CLI::Range(1.0, 1e6));
   generate->add_option("--response-steps", g->response_steps, "S-Flow steps per further person")
       ->default_val(10)
       ->check(CLI::Range(1, 100000));

@@ -30,6 +30,7 @@ Scene generate_with(const LoadedModel& m, const gen::GenerateOptions& o, gen::Ge
       {"people", o.people},
       {"seconds", static_cast<double>(scene.num_frames() - 1) / scene.fps()},
       {"prior_steps", o.budget.prior_steps},
+      {"stage_ratio", o.budget.stage_ratio},
       {"response_steps", o.budget.response_steps},
       {"solver", flow::solver_name(o.budget.solver)},
       {"cfg", o.budget.cfg},

@@ -68,6 +68,10 @@ Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const 
                          seconds_text(2.0 / vae.config.fps) + " to " + seconds_text(longest) +
                          " s (its VAE was trained on windows of " +
                          std::to_string(vae.config.train.crop_frames) + " frames)");
+  if (!(o.budget.stage_ratio >= 1) || !std::isfinite(o.budget.stage_ratio))
+    fail("generate",
+         "the stage ratio must be a finite number >= 1 (steps of a pyramid stage "
+         "over those of the next finer one)");
   if (o.budget.prior_steps < flows.schedule.stages() || o.budget.response_steps < 1)
     fail("generate", "the budget needs at least one step per pyramid stage (" +
                          std::to_string(flows.schedule.stages()) + ") and per S-Flow pass");

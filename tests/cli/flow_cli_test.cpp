@@ -112,10 +112,14 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   // another budget and solver
   r = run_umf("generate --model " + m.model.string() +
                   " --text walks --people 1 --seconds 1 --prior-steps 6 --response-steps 2 "
-                  "--solver rk4 --cfg 1 --out " + (m.dir / "c.npz").string(),
+                  "--solver rk4 --cfg 1 --stage-ratio 5 --out " +
+                  (m.dir / "c.npz").string(),
               m.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(scene_read(m.dir / "c.npz").num_frames(), 31);
+  const Scene c = scene_read(m.dir / "c.npz");
+  EXPECT_EQ(c.num_frames(), 31);
+  EXPECT_EQ(c.extra_meta["generate"]["stage_ratio"], 5.0);
+  EXPECT_EQ(a.extra_meta["generate"]["stage_ratio"], 2.0);
 }
 
 TEST(FlowCliTest, BadInputIsAOneLineErrorAndWritesNothing) {
@@ -146,6 +150,7 @@ TEST(FlowCliTest, BadInputIsAOneLineErrorAndWritesNothing) {
   }
   EXPECT_FALSE(fs::exists(m.dir / "bad.npz"));
   EXPECT_EQ(run_umf("generate --text hi --people 0" + model + out, m.dir).exit_code, 2);
+  EXPECT_EQ(run_umf("generate --text hi --stage-ratio 0.5" + model + out, m.dir).exit_code, 2);
 }
 
 }  // namespace

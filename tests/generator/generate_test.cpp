@@ -9,6 +9,7 @@
 
 #include "../common/test_paths.h"
 #include "ema_check.h"
+#include "errors.h"
 #include "umf/generator/corpus/actions.h"
 #include "umf/generator/corpus/build.h"
 #include "umf/generator/corpus/locomotion.h"
@@ -207,6 +208,28 @@ TEST(GenerateTest, SameSeedSameSceneOtherSeedOtherScene) {
   EXPECT_EQ(a.people[0].p_W, b.people[0].p_W);
   o.seed = 4;
   EXPECT_NE(generate_scene(m.vae, m.flows, m.vocab, o).people[0].p_W, a.people[0].p_W);
+}
+
+// The split of the P-Flow steps over the pyramid's stages is the sampler's: another ratio,
+// another scene; a ratio below 1 (more steps at full resolution) is refused.
+TEST(GenerateTest, StageRatioSplitsThePFlowStepsAndIsChecked) {
+  const ToyModel& m = toy_model();
+  GenerateOptions o;
+  o.text = "a person walks forward";
+  o.people = 1;
+  gen::GenerateStats two, four;
+  const Scene a = Generator(m.vae, m.flows, m.vocab).generate(o, &two);
+  o.budget.stage_ratio = 4;
+  const Scene b = Generator(m.vae, m.flows, m.vocab).generate(o, &four);
+  EXPECT_NE(a.people[0].p_W, b.people[0].p_W);
+  EXPECT_EQ(two.counts.prior_evaluations, four.counts.prior_evaluations);  // the same total
+  EXPECT_LT(four.flops, two.flops);  // more of it at low resolution
+  for (const double bad : {0.5, std::nan("")}) {
+    o.budget.stage_ratio = bad;
+    EXPECT_NE(
+        test::error_of([&] { generate_scene(m.vae, m.flows, m.vocab, o); }).find("stage ratio"),
+        std::string::npos);
+  }
 }
 
 // P-Flow training on the toy model's corpus and VAE, for `epochs`.

@@ -37,6 +37,10 @@ TEST(SamplerTest, StageStepsFavourTheLowResolution) {
   EXPECT_GE(three[0], three[1]);
   EXPECT_GE(three[1], three[2]);
   EXPECT_EQ(stage_steps(2, 2), (std::vector<int>{1, 1}));
+  // another ratio: 4:1, 1:1 (an even split) and 16:4:1
+  EXPECT_EQ(stage_steps(50, 2, 4.0), (std::vector<int>{40, 10}));
+  EXPECT_EQ(stage_steps(50, 2, 1.0), (std::vector<int>{25, 25}));
+  EXPECT_EQ(stage_steps(21, 3, 4.0), (std::vector<int>{16, 4, 1}));
 }
 
 TEST(SamplerTest, OnePersonUsesNoSFlowAndEachFurtherPersonOnePass) {

@@ -49,14 +49,15 @@ struct GuidedField {
 
 }  // namespace
 
-std::vector<int> stage_steps(int total, int stages) {
-  assert(stages >= 1 && total >= stages);
-  const double weight_sum = std::pow(2.0, stages) - 1;  // sum of 2^(K-1-k)
+std::vector<int> stage_steps(int total, int stages, double ratio) {
+  assert(stages >= 1 && total >= stages && ratio >= 1);
+  double weight_sum = 0;  // sum of ratio^(K-1-k)
+  for (int k = 0; k < stages; ++k) weight_sum += std::pow(ratio, stages - 1 - k);
   std::vector<int> steps(stages);
   int given = 0;
   for (int k = stages - 1; k >= 1; --k) {  // the finer stages first, the rest to stage 0
-    steps[k] = std::max(1, static_cast<int>(std::lround(total * std::pow(2.0, stages - 1 - k) /
-                                                        weight_sum)));
+    const double share = std::pow(ratio, stages - 1 - k) / weight_sum;
+    steps[k] = std::max(1, static_cast<int>(std::lround(total * share)));
     given += steps[k];
   }
   steps[0] = std::max(1, total - given);
@@ -70,7 +71,7 @@ std::vector<float> sample_prior(const FlowNets& nets, const TextCondition& text,
   const int R = nets.prior->dims.latent_dim, K = s.stages();
   SamplerCounts local;
   SamplerCounts& c = counts ? *counts : local;
-  const std::vector<int> steps = stage_steps(budget.prior_steps, K);
+  const std::vector<int> steps = stage_steps(budget.prior_steps, K, budget.stage_ratio);
   std::vector<float> x = nn::normals(static_cast<size_t>(s.side(0)) * s.side(0) * R, rng);
   for (int k = 0; k < K; ++k) {
     if (k > 0) x = pyramid_jump(x, s, R, k, rng);
