@@ -4,9 +4,11 @@
 // and the VAE decoding every person over the model's window (120 frames, 4 s). Against it, in the
 // same run, the uniform baseline the paper compares with (FreeMotion-like): every person its own
 // 60-step full-resolution P-Flow pass (no pyramid, symmetric budget), then the same decoding.
-// Reported: seconds (median), matrix-product GFLOP per sample, and the slope of the cost in N.
+// Reported: seconds (median), matrix-product GFLOP per sample, and the slope of the cost in N;
+// at umf-release N = 2 the two schedules run in turns and the ratio is the turns' median.
 #include <omp.h>
 
+#include <algorithm>
 #include <map>
 #include <string>
 #include <vector>
@@ -63,7 +65,29 @@ void uniform_sample(const SizedModel& m, const text::Vocab& vocab, int people,
   std::vector<std::vector<float>> latents;
   for (int n = 0; n < people; ++n)
     latents.push_back(flow::sample_prior(nets, c, people > 1 ? 1 : 0, budget, rng, nullptr, flops));
-  gen::decode_people(m.vae, latents, m.vae.config.train.crop_frames, true, flops, &workspace);
+  gen::decode_people(m.vae, latents, m.vae.config.train.crop_frames, {}, flops, &workspace);
+}
+
+// Seconds of `ours` and `theirs`, run in turns `repeats` times (so a slower or faster spell of
+// the machine falls on both): the medians of each and the median of the per-turn ratios
+// theirs / ours.
+struct PairedTimes {
+  double ours = 0, theirs = 0, ratio = 0;
+};
+
+template <typename A, typename B>
+PairedTimes paired_seconds(int repeats, A&& ours, B&& theirs) {
+  std::vector<double> a, b, ratio;
+  for (int i = 0; i < repeats; ++i) {
+    a.push_back(median_seconds(1, ours));
+    b.push_back(median_seconds(1, theirs));
+    ratio.push_back(b.back() / a.back());
+  }
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  return {median(a), median(b), median(ratio)};
 }
 
 nlohmann::json bench_generate(const BenchOptions& options, std::ostream& log) {
@@ -74,6 +98,7 @@ nlohmann::json bench_generate(const BenchOptions& options, std::ostream& log) {
                         {"prompt", kPrompt},
                         {"prior_steps", 50},
                         {"response_steps", 10},
+                        {"stage_ratio", flow::SamplerBudget{}.stage_ratio},
                         {"uniform_steps", 60}};
   const int repeats = std::max(1, options.repeats);
   for (const char* name : {"umf-small", "umf-release"}) {
@@ -109,16 +134,18 @@ nlohmann::json bench_generate(const BenchOptions& options, std::ostream& log) {
       nn::FlopCounter flops;
       vae::VaeActs workspace;
       uniform_sample(m, vocab, 2, workspace, &flops);
-      const double uniform =
-          median_seconds(repeats, [&] { uniform_sample(m, vocab, 2, workspace, nullptr); });
-      const double ours = seconds["2"].get<double>();
-      out["release_n2_s"] = ours;
+      const gen::GenerateOptions o = paper_budget(2);
+      const PairedTimes t = paired_seconds(
+          repeats, [&] { generator.generate(o); },
+          [&] { uniform_sample(m, vocab, 2, workspace, nullptr); });
+      out["release_n2_s"] = t.ours;
       out["release_n2_gflop"] = gflop["2"];
-      out["uniform_n2_s"] = uniform;
+      out["uniform_n2_s"] = t.theirs;
       out["uniform_n2_gflop"] = flops.flops / 1e9;
-      out["uniform_ratio_n2"] = uniform / ours;
-      log << "generate umf-release N = 2: " << ours << " s vs the uniform baseline " << uniform
-          << " s (" << flops.flops / 1e9 << " GFLOP): " << uniform / ours << "x\n";
+      out["uniform_ratio_n2"] = t.ratio;
+      log << "generate umf-release N = 2, in turns with the uniform baseline: " << t.ours
+          << " s vs " << t.theirs << " s (" << flops.flops / 1e9 << " GFLOP): " << t.ratio
+          << "x (median of the turns' ratios)\n";
     }
   }
   return out;

@@ -3,7 +3,7 @@
 report them, from the `umf` binary alone.
 
   bench/model_quality.py [--model DIR] [--corpus out/corpus] [--clips 40] [--seeds 1,2,3]
-                         [--input-limit S]
+                         [--input-limit S] [--stage-ratio R]
 
 1. VAE: `umf vae roundtrip` of every clip of the corpus' test split; the mean joint position
    error pooled over person-frames (each clip's error weighted by persons x frames).
@@ -98,7 +98,8 @@ def generation_figures(a, seeds, work, figures):
         for seed in seeds:
             scene = f"{work}/p{i}_s{seed}.npz"
             run([a.umf, "generate", "--text", prompt, "--people", str(people), "--seed",
-                 str(seed), "--out", scene] + (["--model", a.model] if a.model else []))
+                 str(seed), "--out", scene] + (["--model", a.model] if a.model else []) +
+                (["--stage-ratio", str(a.stage_ratio)] if a.stage_ratio is not None else []))
             r = score(a.umf, scene, f"{work}/p{i}_s{seed}.json")
             reports.append(r)
             plausible += r["verdict"] == "plausible"
@@ -128,6 +129,8 @@ def main():
     ap.add_argument("--seeds", default="1,2,3", help="generation seeds (default 1,2,3)")
     ap.add_argument("--input-limit", type=float, default=None,
                     help="umf vae roundtrip's --input-limit (default its own)")
+    ap.add_argument("--stage-ratio", type=float, default=None,
+                    help="umf generate's --stage-ratio (default its own)")
     ap.add_argument("--no-vae", action="store_true", help="skip 1. and 2. (a flows-only check)")
     ap.add_argument("--no-prompts", action="store_true", help="skip 3. (a folder with a VAE only)")
     a = ap.parse_args()

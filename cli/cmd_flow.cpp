@@ -35,8 +35,8 @@ struct GenerateCliOptions {
   std::string text, model, vocab, out, solver = "euler";
   int people = 2, prior_steps = 50, response_steps = 10;
   uint64_t seed = 1;
-  double seconds = 0, cfg = 3, stage_ratio = 2;
-  bool no_foot_lock = false;
+  double seconds = 0, cfg = 3, stage_ratio = flow::SamplerBudget{}.stage_ratio;
+  bool no_foot_lock = false, no_ground = false;
 };
 
 void print_flow_epoch(const flow::FlowEpochReport& r) {
@@ -123,7 +123,9 @@ int run_train_all(const TrainFlowOptions& o) {
     if (o.max_minutes <= 0) return 0;
     const double used =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() / 60;
-    return std::max(1e-3, o.max_minutes - used);
+    // never 0 (no limit): a stage started with the time used up runs one epoch and stops (a
+    // floor of 1e-3 minutes let a fast stage run every epoch in its 60 ms)
+    return std::max(1e-12, o.max_minutes - used);
   };
   // a bundled name (configs/NAME.json, configs/flows/NAME.json) or a folder (vae.json, flows.json)
   const std::string name = o.config.empty() ? "umf-small" : o.config;
@@ -185,6 +187,7 @@ int run_generate(const GenerateCliOptions& o) {
   g.budget.solver = flow::parse_solver(o.solver, "--solver");
   g.budget.cfg = static_cast<float>(o.cfg);
   g.foot_lock = !o.no_foot_lock;
+  g.ground = !o.no_ground;
   gen::GenerateStats stats;
   const auto start = std::chrono::steady_clock::now();
   const Scene scene = generate_with(*model, g, &stats);
@@ -280,6 +283,9 @@ void register_flow(Registry& registry) {
       ->check(CLI::Range(1, 100000));
   generate->add_option("--solver", g->solver, "euler or rk4")->default_val("euler");
   generate->add_option("--cfg", g->cfg, "Classifier-free guidance scale w")->default_val(3.0)->check(CLI::Range(0.0, 100.0));
+  generate->add_flag("--no-ground", g->no_ground,
+                     "Keep each person's decoded height (by default its lowest joint over the "
+                     "motion is put at z = 0, where the training clips have their floor)");
   generate->add_flag("--no-foot-lock", g->no_foot_lock,
                      "Keep the decoded feet as they are (by default a foot is held still over "
                      "each contact the model decodes, the knee re-solved)");

@@ -25,7 +25,8 @@ double max_seconds(const vae::VaeModel& vae) {
 }
 
 Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
-                    int rows, bool foot_lock, nn::FlopCounter* flops, vae::VaeActs* workspace) {
+                    int rows, const DecodeOptions& options, nn::FlopCounter* flops,
+                    vae::VaeActs* workspace) {
   vae::VaeActs local;
   vae::VaeActs& acts = workspace ? *workspace : local;
   // person by person: one person's activations stay in cache, where N at once would not
@@ -36,7 +37,11 @@ Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<floa
     FeatureMatrix features(rows, kFeatureDim);
     std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
     Motion motion = motion_from_features(features, CanonicalFrame{}, vae.config.fps);
-    if (foot_lock) lock_feet(motion, contacts_from_features(features));
+    if (options.ground) {
+      const float lowest_z = motion_lowest_z(motion);
+      for (size_t i = 2; i < motion.p_W.size(); i += 3) motion.p_W[i] -= lowest_z;
+    }
+    if (options.foot_lock) lock_feet(motion, contacts_from_features(features));
     scene.people.push_back(std::move(motion));
   }
   return scene;
@@ -83,7 +88,8 @@ Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const 
   flow::SamplerCounts counts;
   const std::vector<std::vector<float>> latents = flow::sample_people(
       flow::flow_nets(flows), condition, o.people, o.budget, rng, &counts, &flops);
-  Scene scene = decode_people(vae, latents, rows, o.foot_lock, &flops, &workspace_->decode);
+  Scene scene =
+      decode_people(vae, latents, rows, {o.ground, o.foot_lock}, &flops, &workspace_->decode);
   scene.texts = {o.text};
   scene.seed = o.seed;
   if (stats) {

@@ -90,12 +90,15 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   EXPECT_EQ(a.extra_meta["generate"]["prior_steps"], 50);
   EXPECT_EQ(a.extra_meta["generate"]["solver"], "euler");
   EXPECT_EQ(a.extra_meta["generate"]["foot_lock"], true);
+  EXPECT_EQ(a.extra_meta["generate"]["ground"], true);
   EXPECT_EQ(a.source["kind"], "generated");
   // --no-foot-lock: the raw decoding; the lock moves nothing but knees, ankles and toe bases
   r = run_umf(gen + (m.dir / "raw.npz").string() + " --no-foot-lock", m.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Scene raw = scene_read(m.dir / "raw.npz");
   EXPECT_EQ(raw.extra_meta["generate"]["foot_lock"], false);
+  EXPECT_EQ(raw.extra_meta["generate"]["ground"], true);
+  for (const Motion& person : raw.people) EXPECT_FLOAT_EQ(motion_lowest_z(person), 0.f);
   ASSERT_EQ(raw.num_frames(), a.num_frames());
   for (int n = 0; n < 3; ++n)
     for (int64_t t = 0; t < a.num_frames(); ++t)
@@ -119,7 +122,7 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   const Scene c = scene_read(m.dir / "c.npz");
   EXPECT_EQ(c.num_frames(), 31);
   EXPECT_EQ(c.extra_meta["generate"]["stage_ratio"], 5.0);
-  EXPECT_EQ(a.extra_meta["generate"]["stage_ratio"], 2.0);
+  EXPECT_EQ(a.extra_meta["generate"]["stage_ratio"], 4.0);
 }
 
 TEST(FlowCliTest, BadInputIsAOneLineErrorAndWritesNothing) {

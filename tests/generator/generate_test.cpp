@@ -218,6 +218,7 @@ TEST(GenerateTest, StageRatioSplitsThePFlowStepsAndIsChecked) {
   o.text = "a person walks forward";
   o.people = 1;
   gen::GenerateStats two, four;
+  o.budget.stage_ratio = 2;
   const Scene a = Generator(m.vae, m.flows, m.vocab).generate(o, &two);
   o.budget.stage_ratio = 4;
   const Scene b = Generator(m.vae, m.flows, m.vocab).generate(o, &four);
@@ -229,6 +230,28 @@ TEST(GenerateTest, StageRatioSplitsThePFlowStepsAndIsChecked) {
     EXPECT_NE(
         test::error_of([&] { generate_scene(m.vae, m.flows, m.vocab, o); }).find("stage ratio"),
         std::string::npos);
+  }
+}
+
+// Grounding puts the person's lowest joint over the motion at z = 0 and only moves it
+// vertically (every person of a scene: FlowCliTest).
+TEST(GenerateTest, GroundingPutsEachPersonsLowestJointOnTheGround) {
+  const ToyModel& m = toy_model();
+  GenerateOptions o;
+  o.text = "a person walks forward";
+  o.people = 1;
+  o.foot_lock = false;
+  const Scene grounded = generate_scene(m.vae, m.flows, m.vocab, o);
+  o.ground = false;
+  const Scene raw = generate_scene(m.vae, m.flows, m.vocab, o);
+  {
+    const int n = 0;
+    const Motion &g = grounded.people[n], &r = raw.people[n];
+    EXPECT_FLOAT_EQ(motion_lowest_z(g), 0.f);
+    const float lift = g.p_W[2] - r.p_W[2];
+    EXPECT_NEAR(lift, -motion_lowest_z(r), 1e-6);
+    for (size_t i = 0; i < g.p_W.size(); ++i)
+      ASSERT_NEAR(g.p_W[i] - r.p_W[i], i % 3 == 2 ? lift : 0.f, 1e-5) << n << " " << i;
   }
 }
 

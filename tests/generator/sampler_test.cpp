@@ -30,13 +30,13 @@ TextCondition texts(uint64_t seed) {
 }
 
 TEST(SamplerTest, StageStepsFavourTheLowResolution) {
-  EXPECT_EQ(stage_steps(50, 2), (std::vector<int>{33, 17}));
-  EXPECT_EQ(stage_steps(50, 1), (std::vector<int>{50}));
-  const std::vector<int> three = stage_steps(10, 3);
+  EXPECT_EQ(stage_steps(50, 2, 2.0), (std::vector<int>{33, 17}));
+  EXPECT_EQ(stage_steps(50, 1, 2.0), (std::vector<int>{50}));
+  const std::vector<int> three = stage_steps(10, 3, 2.0);
   EXPECT_EQ(three[0] + three[1] + three[2], 10);
   EXPECT_GE(three[0], three[1]);
   EXPECT_GE(three[1], three[2]);
-  EXPECT_EQ(stage_steps(2, 2), (std::vector<int>{1, 1}));
+  EXPECT_EQ(stage_steps(2, 2, 2.0), (std::vector<int>{1, 1}));
   // another ratio: 4:1, 1:1 (an even split) and 16:4:1
   EXPECT_EQ(stage_steps(50, 2, 4.0), (std::vector<int>{40, 10}));
   EXPECT_EQ(stage_steps(50, 2, 1.0), (std::vector<int>{25, 25}));

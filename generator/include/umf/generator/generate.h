@@ -24,6 +24,7 @@ struct GenerateOptions {
   int people = 2;             // N, 1 .. the flows' max_people
   uint64_t seed = 1;
   double seconds = 0;         // duration; 0: the VAE's training window (its longest)
+  bool ground = true;         // each person's lowest joint over the motion at z = 0 (decode_people)
   bool foot_lock = true;      // hold the feet still over their decoded contacts (foot_lock.h)
   flow::SamplerBudget budget;
 };
@@ -67,12 +68,21 @@ Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
                      const text::Vocab& vocab, const GenerateOptions& options,
                      GenerateStats* stats = nullptr);
 
+// What decode_people does to each decoded person.
+struct DecodeOptions {
+  // Lift or lower the person so that its lowest joint over the whole motion is at z = 0: the
+  // training clips' floor is exactly that (canonical_frame), and a latent a little off the
+  // data would otherwise sink a standing person a centimetre or two into the ground.
+  bool ground = true;
+  bool foot_lock = true;  // then hold the feet still over their decoded contacts
+};
+
 // The latents -> the scene (people's joints in W at the VAE's frame rate), `rows` feature rows
-// each (rows + 1 frames), with the feet locked over their decoded contacts when `foot_lock`.
+// each (rows + 1 frames), grounded and with the feet locked as `options` say.
 // One person at a time through `workspace` (reused between calls when given: its buffers are
 // then already sized).
 Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents,
-                    int rows, bool foot_lock, nn::FlopCounter* flops = nullptr,
+                    int rows, const DecodeOptions& options, nn::FlopCounter* flops = nullptr,
                     vae::VaeActs* workspace = nullptr);
 
 }  // namespace umf::gen

@@ -22,13 +22,15 @@ struct SamplerBudget {
   int response_steps = 10;  // S-Flow steps per further person
   Solver solver = Solver::kEuler;
   float cfg = 3.f;          // guidance scale w
-  double stage_ratio = 2;   // P-Flow steps of a stage over those of the next finer one (>= 1)
+  // P-Flow steps of a stage over those of the next finer one (>= 1): 4 gives 40 + 10 of 50
+  // (2, 33 + 17, made the same ten-prompt scores for 15 % more time: docs/BENCHMARKS.md)
+  double stage_ratio = 4;
 };
 
 // The P-Flow steps of each stage: stage k weighs ratio^(K-1-k) (low resolution first and most;
 // the paper: quality follows the total, not the split), at least one per stage. Sums to `total`
 // (total >= stages, ratio >= 1).
-std::vector<int> stage_steps(int total, int stages, double ratio = 2);
+std::vector<int> stage_steps(int total, int stages, double ratio);
 
 // The networks, read-only (const model, mutable run state: acts live in the sampler).
 struct FlowNets {
