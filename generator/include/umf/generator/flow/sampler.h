@@ -23,7 +23,7 @@ struct SamplerBudget {
   Solver solver = Solver::kEuler;
   float cfg = 3.f;          // guidance scale w
   // P-Flow steps of a stage over those of the next finer one (>= 1): 4 gives 40 + 10 of 50
-  // (2, 33 + 17, made the same ten-prompt scores for 15 % more time: docs/BENCHMARKS.md)
+  // (2, 33 + 17, made the same ten-prompt scores with 15 % more FLOPs: docs/BENCHMARKS.md)
   double stage_ratio = 4;
 };
 
