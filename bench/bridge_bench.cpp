@@ -60,11 +60,6 @@ double micros_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::micro>(b - a).count();
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 // The q-quantile (0..1) of sorted values, nearest rank.
 double quantile(const std::vector<double>& sorted, double q) {
   const size_t i = static_cast<size_t>(q * static_cast<double>(sorted.size() - 1) + 0.5);

@@ -8,7 +8,6 @@
 // at umf-release N = 2 the two schedules run in turns and the ratio is the turns' median.
 #include <omp.h>
 
-#include <algorithm>
 #include <map>
 #include <string>
 #include <vector>
@@ -79,14 +78,10 @@ template <typename A, typename B>
 PairedTimes paired_seconds(int repeats, A&& ours, B&& theirs) {
   std::vector<double> a, b, ratio;
   for (int i = 0; i < repeats; ++i) {
-    a.push_back(median_seconds(1, ours));
-    b.push_back(median_seconds(1, theirs));
+    a.push_back(run_seconds(ours));
+    b.push_back(run_seconds(theirs));
     ratio.push_back(b.back() / a.back());
   }
-  const auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-  };
   return {median(a), median(b), median(ratio)};
 }
 

@@ -10,6 +10,7 @@
 
 #include "cli_util.h"
 #include "commands.h"
+#include "model_util.h"
 #include "umf/generator/vae/vae_roundtrip.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/error.h"
@@ -34,8 +35,8 @@ struct RoundtripOptions {
 
 // --model names the VAE file or a model folder holding vae.safetensors (as `umf generate`'s).
 fs::path vae_model_path(const std::string& model) {
-  if (model.empty()) return bundled_model_path("umf-small/vae.safetensors");
-  if (fs::is_directory(model)) return fs::path(model) / "vae.safetensors";
+  if (model.empty()) return bundled_model_path(std::string("umf-small/") + kVaeFile);
+  if (fs::is_directory(model)) return fs::path(model) / kVaeFile;
   return model;
 }
 

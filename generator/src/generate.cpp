@@ -37,10 +37,7 @@ Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<floa
     FeatureMatrix features(rows, kFeatureDim);
     std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
     Motion motion = motion_from_features(features, CanonicalFrame{}, vae.config.fps);
-    if (options.ground) {
-      const float lowest_z = motion_lowest_z(motion);
-      for (size_t i = 2; i < motion.p_W.size(); i += 3) motion.p_W[i] -= lowest_z;
-    }
+    if (options.ground) motion_shift_z(motion, -motion_lowest_z(motion));
     if (options.foot_lock) lock_feet(motion, contacts_from_features(features));
     scene.people.push_back(std::move(motion));
   }

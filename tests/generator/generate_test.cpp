@@ -244,15 +244,12 @@ TEST(GenerateTest, GroundingPutsEachPersonsLowestJointOnTheGround) {
   const Scene grounded = generate_scene(m.vae, m.flows, m.vocab, o);
   o.ground = false;
   const Scene raw = generate_scene(m.vae, m.flows, m.vocab, o);
-  {
-    const int n = 0;
-    const Motion &g = grounded.people[n], &r = raw.people[n];
-    EXPECT_FLOAT_EQ(motion_lowest_z(g), 0.f);
-    const float lift = g.p_W[2] - r.p_W[2];
-    EXPECT_NEAR(lift, -motion_lowest_z(r), 1e-6);
-    for (size_t i = 0; i < g.p_W.size(); ++i)
-      ASSERT_NEAR(g.p_W[i] - r.p_W[i], i % 3 == 2 ? lift : 0.f, 1e-5) << n << " " << i;
-  }
+  const Motion &g = grounded.people[0], &r = raw.people[0];
+  EXPECT_FLOAT_EQ(motion_lowest_z(g), 0.f);
+  const float lift = g.p_W[2] - r.p_W[2];
+  EXPECT_NEAR(lift, -motion_lowest_z(r), 1e-6);
+  for (size_t i = 0; i < g.p_W.size(); ++i)
+    ASSERT_NEAR(g.p_W[i] - r.p_W[i], i % 3 == 2 ? lift : 0.f, 1e-5) << i;
 }
 
 // P-Flow training on the toy model's corpus and VAE, for `epochs`.

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace umf::bench {
@@ -24,18 +25,26 @@ struct Benchmark {
   std::function<nlohmann::json(const BenchOptions&, std::ostream& log)> run;
 };
 
+// The median of v (not empty; the upper one of an even count).
+inline double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Wall time of one run of fn, in seconds.
+template <typename Fn>
+double run_seconds(Fn&& fn) {
+  const auto start = std::chrono::steady_clock::now();
+  fn();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 // Median wall time of `repeats` (>= 1) runs of fn, in seconds.
 template <typename Fn>
 double median_seconds(int repeats, Fn&& fn) {
   std::vector<double> times;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    fn();
-    times.push_back(
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  for (int i = 0; i < repeats; ++i) times.push_back(run_seconds(fn));
+  return median(std::move(times));
 }
 
 // The engine benchmark (engine_bench.cpp).
