@@ -285,10 +285,11 @@ void register_flow(Registry& registry) {
   generate->add_option("--cfg", g->cfg, "Classifier-free guidance scale w")->default_val(3.0)->check(CLI::Range(0.0, 100.0));
   generate->add_flag("--no-ground", g->no_ground,
                      "Keep each person's decoded height (by default its lowest joint over the "
-                     "motion is put at z = 0, where the training clips have their floor)");
+                     "motion is put 3.5 cm up, where the training clips' toe bases stand)");
   generate->add_flag("--no-foot-lock", g->no_foot_lock,
-                     "Keep the decoded feet as they are (by default a foot is held still over "
-                     "each contact the model decodes, the knee re-solved)");
+                     "Keep the decoded feet as they are (by default a planted foot is held "
+                     "still on the floor, a moving one lifted clear of it, the knees re-solved, "
+                     "and a person hovering longer than 0.5 s brought down)");
   generate->add_option("--model", g->model,
                        "Model folder with vae.safetensors and flows.safetensors (default the "
                        "bundled models/umf-small)");

@@ -18,6 +18,20 @@ std::string seconds_text(double s) {
   return text;
 }
 
+// foot_lock.h's corrections as DecodeOptions::foot_lock describes them: heights and swings
+// only for a grounded person (whose floor is known).
+FootLockOptions clean_contacts(bool grounded) {
+  FootLockOptions o;
+  if (!grounded) return o;
+  o.rest_toe_height_m = kRestToeHeight_m;
+  o.hold_height = true;
+  o.use_labels = false;
+  o.pelvis_speed_fraction = kContactToePelvisSpeed;
+  o.max_flight_s = kMaxFlight_s;
+  o.swing_clearance_m = kSwingToeClearance_m;
+  return o;
+}
+
 }  // namespace
 
 double max_seconds(const vae::VaeModel& vae) {
@@ -37,8 +51,9 @@ Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<floa
     FeatureMatrix features(rows, kFeatureDim);
     std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
     Motion motion = motion_from_features(features, CanonicalFrame{}, vae.config.fps);
-    if (options.ground) motion_shift_z(motion, -motion_lowest_z(motion));
-    if (options.foot_lock) lock_feet(motion, contacts_from_features(features));
+    if (options.ground) motion_shift_z(motion, kRestToeHeight_m - motion_lowest_z(motion));
+    if (options.foot_lock)
+      lock_feet(motion, contacts_from_features(features), clean_contacts(options.ground));
     scene.people.push_back(std::move(motion));
   }
   return scene;

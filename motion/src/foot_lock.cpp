@@ -44,61 +44,165 @@ std::vector<Interval> contact_intervals(const std::vector<bool>& contact, int mi
 // 1 at s = 0 falling smoothly to 0 at s = 1.
 double fade(double s) { return 1.0 - s * s * (3.0 - 2.0 * s); }
 
-// Horizontal corrections d[t] (T x 2) of one foot's toe base, and their weights (the
-// strongest interval wins where two fades overlap).
-std::vector<Eigen::Vector2d> foot_offsets(const Motion& m, int toe,
-                                          const std::vector<Interval>& intervals, int blend) {
-  const int64_t T = m.num_frames();
-  std::vector<Eigen::Vector2d> d(T, Eigen::Vector2d::Zero());
-  std::vector<double> weight(T, 0.0);
-  const auto xy = [&](int64_t t) -> Eigen::Vector2d { return m.joint_d(t, toe).head<2>(); };
-  for (const Interval& i : intervals) {
-    Eigen::Vector2d target = Eigen::Vector2d::Zero();
-    for (int64_t t = i.first; t <= i.last; ++t) target += xy(t);
-    target /= static_cast<double>(i.last - i.first + 1);
-    for (int64_t t = i.first; t <= i.last; ++t) {
-      d[t] = target - xy(t);
-      weight[t] = 1.0;
-    }
-    const Eigen::Vector2d before = target - xy(i.first), after = target - xy(i.last);
-    for (int k = 1; k <= blend; ++k) {
-      const double w = fade(static_cast<double>(k) / (blend + 1));
-      const std::array<std::pair<int64_t, Eigen::Vector2d>, 2> sides = {
-          {{i.first - k, before}, {i.last + k, after}}};
-      for (const auto& [t, edge] : sides) {
-        if (t < 0 || t >= T || w <= weight[t]) continue;
-        d[t] = w * edge;
-        weight[t] = w;
-      }
-    }
+// 0 at x <= 0 rising smoothly to 1 at x >= 1.
+double smoothstep01(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+// The corrections that hold a toe base at its interval's spot: the mean of its horizontal
+// positions over the interval, at rest_toe_height_m when hold_height (d[k] for frame
+// i.first + k).
+std::vector<Eigen::Vector3d> hold_offsets(const Motion& m, int toe, const Interval& i,
+                                          const FootLockOptions& o) {
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  for (int64_t t = i.first; t <= i.last; ++t) target += m.joint_d(t, toe);
+  target /= static_cast<double>(i.last - i.first + 1);
+  std::vector<Eigen::Vector3d> d;
+  for (int64_t t = i.first; t <= i.last; ++t) {
+    d.push_back(target - m.joint_d(t, toe));
+    d.back().z() = o.hold_height ? o.rest_toe_height_m - m.joint(t, toe).z() : 0.0;
   }
   return d;
 }
 
-// Moves the foot by d and puts the knee back between the hip and the moved ankle (two-bone IK,
-// bone lengths of this frame kept, bending in the plane of the original knee).
-void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector2d& d) {
+// One foot's corrections d[t] (applied to its ankle and toe base) and the weights of the fades
+// (the strongest interval wins where two overlap); heights and re-timing as foot_lock.h says.
+class FootPath {
+ public:
+  FootPath(const Motion& m, int toe, const FootLockOptions& o)
+      : m_(m),
+        toe_(toe),
+        o_(o),
+        d_(m.num_frames(), Eigen::Vector3d::Zero()),
+        weight_(m.num_frames(), 0.0) {}
+
+  const std::vector<Eigen::Vector3d>& offsets() const { return d_; }
+
+  void hold(const Interval& i) {
+    const std::vector<Eigen::Vector3d> d = hold_offsets(m_, toe_, i, o_);
+    for (int64_t t = i.first; t <= i.last; ++t) {
+      d_[t] = d[t - i.first];
+      weight_[t] = 1.0;
+    }
+  }
+
+  // Outside the held intervals a toe base that moves faster than a planted one is lifted to the
+  // swing clearance (a foot sweeping along the floor would scrape it).
+  void clear_moving(const std::vector<bool>& held) {
+    const int64_t T = m_.num_frames();
+    for (int64_t t = 0; t < T; ++t) {
+      if (held[t]) continue;
+      const int64_t a = t + 1 < T ? t : t - 1;
+      if (a < 0) continue;
+      const Eigen::Vector3d p0 = toe(a) + d_[a], p1 = toe(a + 1) + d_[a + 1];
+      if ((p1 - p0).head<2>().norm() * m_.fps < o_.max_speed_mps) continue;
+      d_[t].z() = std::max(d_[t].z(), o_.swing_clearance_m - toe(t).z());
+    }
+  }
+
+  // Fades the corrections at the interval's ends out over blend_frames on each side.
+  void fade_around(const Interval& i) {
+    const int64_t T = m_.num_frames();
+    const Eigen::Vector3d before = d_[i.first], after = d_[i.last];
+    for (int k = 1; k <= o_.blend_frames; ++k) {
+      const double w = fade(static_cast<double>(k) / (o_.blend_frames + 1));
+      const std::array<std::pair<int64_t, Eigen::Vector3d>, 2> sides = {
+          {{i.first - k, before}, {i.last + k, after}}};
+      for (const auto& [t, edge] : sides) {
+        if (t < 0 || t >= T || w <= weight_[t]) continue;
+        d_[t] = w * edge;
+        weight_[t] = w;
+      }
+    }
+  }
+
+  // The swing between two held intervals, the last frame b of one and the first a of the next:
+  // lift, travel clear of the floor, set down.
+  void swing(int64_t b, int64_t a) {
+    const int64_t n = a - b - 1;
+    if (n < 1) return;
+    const int lift = n >= 5 ? 2 : 1;
+    const double span = static_cast<double>(a - b);
+    const Eigen::Vector3d d_b = d_[b], d_a = d_[a];
+    const auto correction = [&](double tau) { return d_b + (tau - b) / span * (d_a - d_b); };
+    const double clearance = o_.swing_clearance_m - o_.rest_toe_height_m;
+    for (int64_t t = b + 1; t < a; ++t) {
+      const double x = static_cast<double>(t - b - lift) / static_cast<double>(n + 1 - 2 * lift);
+      const double tau = b + span * smoothstep01(x);
+      const Eigen::Vector3d p = toe_at(tau) + correction(tau);
+      const double rise = std::min(1.0, static_cast<double>(std::min(t - b, a - t)) / lift);
+      const double lowest = o_.rest_toe_height_m + clearance * rise;
+      const double z = std::max(toe(t).z() + correction(static_cast<double>(t)).z(), lowest);
+      d_[t] = Eigen::Vector3d(p.x(), p.y(), z) - toe(t);
+      weight_[t] = 1.0;
+    }
+  }
+
+ private:
+  Eigen::Vector3d toe(int64_t t) const { return m_.joint_d(t, toe_); }
+  // the decoded toe base at a fractional frame (linear between frames)
+  Eigen::Vector3d toe_at(double tau) const {
+    const int64_t last = m_.num_frames() - 1;
+    const int64_t t0 = std::clamp<int64_t>(static_cast<int64_t>(std::floor(tau)), 0, last);
+    const int64_t t1 = std::min(t0 + 1, last);
+    const double f = tau - static_cast<double>(t0);
+    return (1.0 - f) * toe(t0) + f * toe(t1);
+  }
+
+  const Motion& m_;
+  int toe_;
+  const FootLockOptions& o_;
+  std::vector<Eigen::Vector3d> d_;
+  std::vector<double> weight_;
+};
+
+// The part of the shift d of a leg's ankle that keeps the ankle within `longest` of the hip (and
+// out of the knee's fold): all of it when it can, else as much of the horizontal part as it can
+// (bisection from a part of 0, which is in reach or where nothing moves) and then the height:
+// the foot keeps its spot, then its height, where it can.
+Eigen::Vector3d reachable_shift(const Motion& m, int64_t t, const Leg& leg,
+                                const Eigen::Vector3d& d, double longest) {
   const Eigen::Vector3d p_hip = m.joint_d(t, leg.hip), p_knee = m.joint_d(t, leg.knee);
-  const Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle), p_toe = m.joint_d(t, leg.toe);
-  const double thigh = (p_knee - p_hip).norm(), shin = (p_ankle - p_knee).norm();
-  const double longest = thigh + shin - 1e-6, shortest = std::abs(thigh - shin) + 1e-6;
-  if (thigh < 1e-9 || shin < 1e-9) return;  // degenerate leg: leave the frame
-  // the largest part s of the shift that keeps the ankle within the leg's reach at its height
-  // (lifting the foot instead would make it float); bisection from s = 0, which is in reach
-  const Eigen::Vector3d full(d.x(), d.y(), 0.0);
-  const auto reach_at = [&](double s) { return (p_ankle + s * full - p_hip).norm(); };
-  double s = 1.0;
-  if (reach_at(1.0) > longest || reach_at(1.0) < shortest) {
-    if (reach_at(0.0) > longest || reach_at(0.0) < shortest) return;  // already out of reach
+  const Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle);
+  const double shortest = std::abs((p_knee - p_hip).norm() - (p_ankle - p_knee).norm()) + 1e-6;
+  const auto in_reach = [&](const Eigen::Vector3d& shift) {
+    const double r = (p_ankle + shift - p_hip).norm();
+    return r <= longest && r >= shortest;
+  };
+  if (!in_reach(Eigen::Vector3d::Zero())) return Eigen::Vector3d::Zero();
+  const auto largest_part = [&](const Eigen::Vector3d& base, const Eigen::Vector3d& part) {
+    if (in_reach(base + part)) return 1.0;
     double in = 0.0, out = 1.0;
     for (int k = 0; k < 40; ++k) {
       const double mid = 0.5 * (in + out);
-      const double r = reach_at(mid);
-      (r <= longest && r >= shortest ? in : out) = mid;
+      (in_reach(base + mid * part) ? in : out) = mid;
     }
-    s = in;
-  }
-  const Eigen::Vector3d shift = s * full, ankle_goal = p_ankle + shift;
+    return in;
+  };
+  if (in_reach(d)) return d;
+  // out of reach: the horizontal part first (at the decoded height), or the height first (a
+  // lifted ankle can reach further), whichever keeps more of the horizontal part
+  const Eigen::Vector3d vertical(0.0, 0.0, d.z()), across(d.x(), d.y(), 0.0);
+  const double slide = largest_part(Eigen::Vector3d::Zero(), across);
+  const Eigen::Vector3d slid = slide * across;
+  const Eigen::Vector3d lift = largest_part(Eigen::Vector3d::Zero(), vertical) * vertical;
+  const double slide_lifted = largest_part(lift, across);
+  if (slide_lifted > slide) return lift + slide_lifted * across;
+  return slid + largest_part(slid, vertical) * vertical;
+}
+
+// Moves the foot by (the reachable part of) d and puts the knee back between the hip and the
+// moved ankle (two-bone IK, bone lengths of this frame kept, bending in the plane of the
+// original knee).
+void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
+  const Eigen::Vector3d p_hip = m.joint_d(t, leg.hip), p_knee = m.joint_d(t, leg.knee);
+  const Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle), p_toe = m.joint_d(t, leg.toe);
+  const double thigh = (p_knee - p_hip).norm(), shin = (p_ankle - p_knee).norm();
+  if (thigh < 1e-9 || shin < 1e-9) return;  // degenerate leg: leave the frame
+  const Eigen::Vector3d shift = reachable_shift(m, t, leg, d, thigh + shin - 1e-6);
+  if (shift.squaredNorm() == 0.0) return;
+  const Eigen::Vector3d ankle_goal = p_ankle + shift;
   const Eigen::Vector3d hip_to_goal = ankle_goal - p_hip;
   const double reach = hip_to_goal.norm();
   const Eigen::Vector3d axis = hip_to_goal / reach;
@@ -114,6 +218,101 @@ void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector2d& d) {
   m.joint(t, leg.toe) = (p_toe + shift).cast<float>();
 }
 
+// The label (every frame without use_labels) where the toe base is also low and slow at frame t
+// (slow: below max_speed_mps, or below pelvis_speed_fraction of the pelvis' horizontal speed
+// when that is more).
+std::vector<bool> gated_contacts(const Motion& m, const std::vector<bool>& label, int toe,
+                                 const FootLockOptions& o) {
+  const int64_t T = m.num_frames();
+  std::vector<bool> gated(label.size(), false);
+  const auto speed = [&](int64_t t, int j, bool horizontal) {
+    const int64_t a = t + 1 < T ? t : t - 1;
+    if (a < 0) return 0.0;
+    Eigen::Vector3d v = (m.joint_d(a + 1, j) - m.joint_d(a, j)) * m.fps;
+    if (horizontal) v.z() = 0.0;
+    return v.norm();
+  };
+  for (int64_t t = 0; t < T; ++t) {
+    if (o.use_labels && !label[t]) continue;
+    const double limit =
+        std::max(o.max_speed_mps, o.pelvis_speed_fraction * speed(t, kPelvis, true));
+    gated[t] =
+        m.joint(t, toe).z() < o.rest_toe_height_m + o.max_height_m && speed(t, toe, false) < limit;
+  }
+  return gated;
+}
+
+// Whether the leg takes the foot to its spot (d's horizontal part; reachable_shift) at frame t with
+// the knee a little bent (kReachFraction of thigh + shin), or no straighter than it was decoded.
+constexpr double kReachFraction = 0.99;
+
+bool reaches(const Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
+  const Eigen::Vector3d p_hip = m.joint_d(t, leg.hip), p_knee = m.joint_d(t, leg.knee);
+  const Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle);
+  const double limb = (p_knee - p_hip).norm() + (p_ankle - p_knee).norm();
+  const double longest = std::max(kReachFraction * limb, (p_ankle - p_hip).norm() + 1e-9);
+  return (reachable_shift(m, t, leg, d, longest) - d).head<2>().norm() < 1e-6;
+}
+
+// Whether the leg reaches the interval's spot in every frame of it.
+bool holdable(const Motion& m, const Leg& leg, const Interval& i, const FootLockOptions& o) {
+  const std::vector<Eigen::Vector3d> d = hold_offsets(m, leg.toe, i, o);
+  for (int64_t t = i.first; t <= i.last; ++t)
+    if (!reaches(m, t, leg, d[t - i.first])) return false;
+  return true;
+}
+
+// The interval cut into stretches whose spot the leg reaches in every frame, kSwingFrames apart
+// (a decoded foot that slid further than a leg can stretch takes steps instead: in each gap it
+// lifts, moves on and is set down). Stretches shorter than min_frames are dropped.
+constexpr int64_t kSwingFrames = 3;
+
+std::vector<Interval> holdable_parts(const Motion& m, const Leg& leg, const Interval& i,
+                                     const FootLockOptions& o) {
+  std::vector<Interval> parts;
+  int64_t first = i.first;
+  while (first + o.min_frames - 1 <= i.last) {
+    Interval part{first, first + o.min_frames - 1};
+    if (!holdable(m, leg, part, o)) {
+      ++first;  // not even the shortest stretch from here: try from the next frame
+      continue;
+    }
+    while (part.last < i.last && holdable(m, leg, {part.first, part.last + 1}, o)) ++part.last;
+    parts.push_back(part);
+    first = part.last + 1 + kSwingFrames;
+  }
+  return parts;
+}
+
+// The body brought down where no joint came near the floor for longer than a flight: d[t] =
+// the lowest joint's height above rest_toe_height_m, lowest over the frames within half of
+// max_flight_s of t, spread by a running mean over the same frames; every joint of frame t is
+// lowered by it. A jump's flight shorter than max_flight_s keeps its height.
+void land_long_flights(Motion& m, const FootLockOptions& o) {
+  const int64_t T = m.num_frames();
+  const int64_t half = std::max<int64_t>(1, std::llround(0.5 * o.max_flight_s * m.fps));
+  std::vector<double> lowest(T), gap(T, 0.0), drop(T, 0.0);
+  for (int64_t t = 0; t < T; ++t) {
+    lowest[t] = m.joint_d(t, 0).z();
+    for (int j = 1; j < kNumJoints; ++j) lowest[t] = std::min(lowest[t], m.joint_d(t, j).z());
+  }
+  for (int64_t t = 0; t < T; ++t) {
+    double low = lowest[t];
+    for (int64_t k = std::max<int64_t>(0, t - half); k <= std::min(T - 1, t + half); ++k)
+      low = std::min(low, lowest[k]);
+    gap[t] = std::max(0.0, low - o.rest_toe_height_m);
+  }
+  for (int64_t t = 0; t < T; ++t) {
+    double sum = 0.0;
+    for (int64_t k = t - half; k <= t + half; ++k) sum += gap[std::clamp<int64_t>(k, 0, T - 1)];
+    // never below the floor: no joint of frame t goes under the rest height
+    drop[t] = std::min(sum / static_cast<double>(2 * half + 1),
+                       std::max(0.0, lowest[t] - o.rest_toe_height_m));
+  }
+  for (int64_t t = 0; t < T; ++t)
+    for (int j = 0; j < kNumJoints; ++j) m.joint(t, j).z() -= static_cast<float>(drop[t]);
+}
+
 }  // namespace
 
 FootContacts contacts_from_features(const FeatureMatrix& features) {
@@ -127,24 +326,6 @@ FootContacts contacts_from_features(const FeatureMatrix& features) {
   return contact;
 }
 
-namespace {
-
-// The label where the toe base is also low and slow at frame t.
-std::vector<bool> gated_contacts(const Motion& m, const std::vector<bool>& label, int toe,
-                                 const FootLockOptions& o) {
-  const int64_t T = m.num_frames();
-  std::vector<bool> gated(label.size(), false);
-  for (int64_t t = 0; t < T; ++t) {
-    if (!label[t]) continue;
-    const int64_t a = t + 1 < T ? t : t - 1;
-    const double speed = a >= 0 ? (m.joint_d(a + 1, toe) - m.joint_d(a, toe)).norm() * m.fps : 0.0;
-    gated[t] = m.joint(t, toe).z() < o.max_height_m && speed < o.max_speed_mps;
-  }
-  return gated;
-}
-
-}  // namespace
-
 void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOptions& options) {
   const int64_t T = motion.num_frames();
   for (int f = 0; f < 2; ++f)
@@ -152,13 +333,39 @@ void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOption
       fail("lock_feet", "the contact labels cover " + std::to_string(contact[f].size()) +
                             " frames, the motion has " + std::to_string(T));
   if (options.min_frames < 1 || options.blend_frames < 0 || !(options.max_height_m > 0) ||
-      !(options.max_speed_mps > 0))
-    fail("lock_feet", "min_frames must be >= 1, blend_frames >= 0 and the limits > 0");
+      !(options.max_speed_mps > 0) || !(options.pelvis_speed_fraction >= 0) ||
+      !(options.max_flight_s >= 0) || !std::isfinite(options.max_flight_s))
+    fail("lock_feet",
+         "min_frames must be >= 1, blend_frames >= 0, the limits > 0 and "
+         "pelvis_speed_fraction, max_flight_s finite and >= 0");
+  if (!(options.rest_toe_height_m >= 0) || !std::isfinite(options.swing_clearance_m) ||
+      !(options.swing_clearance_m == 0 || options.swing_clearance_m > options.rest_toe_height_m))
+    fail("lock_feet", "rest_toe_height_m must be >= 0 and swing_clearance_m 0 or above it");
+  if (options.max_flight_s > 0) land_long_flights(motion, options);
   for (int f = 0; f < 2; ++f) {
     const Leg& leg = kLegs[f];
-    const std::vector<bool> gated = gated_contacts(motion, contact[f], leg.toe, options);
-    const std::vector<Eigen::Vector2d> d = foot_offsets(
-        motion, leg.toe, contact_intervals(gated, options.min_frames), options.blend_frames);
+    std::vector<Interval> intervals;
+    for (const Interval& i : contact_intervals(gated_contacts(motion, contact[f], leg.toe, options),
+                                               options.min_frames))
+      if (!options.hold_height) {
+        intervals.push_back(i);
+      } else {
+        for (const Interval& part : holdable_parts(motion, leg, i, options))
+          intervals.push_back(part);
+      }
+    FootPath path(motion, leg.toe, options);
+    std::vector<bool> held(static_cast<size_t>(T), false);
+    for (const Interval& i : intervals) {
+      path.hold(i);
+      for (int64_t t = i.first; t <= i.last; ++t) held[t] = true;
+    }
+    for (const Interval& i : intervals) path.fade_around(i);
+    if (options.swing_clearance_m > 0) {
+      for (size_t k = 1; k < intervals.size(); ++k)
+        path.swing(intervals[k - 1].last, intervals[k].first);
+      path.clear_moving(held);
+    }
+    const std::vector<Eigen::Vector3d>& d = path.offsets();
     for (int64_t t = 0; t < T; ++t)
       if (d[t].squaredNorm() > 0.0) move_foot(motion, t, leg, d[t]);
   }

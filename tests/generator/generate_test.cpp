@@ -20,6 +20,7 @@
 #include "umf/generator/text/vocab.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/error.h"
+#include "umf/motion/metrics.h"
 
 namespace umf::gen {
 namespace {
@@ -233,9 +234,10 @@ TEST(GenerateTest, StageRatioSplitsThePFlowStepsAndIsChecked) {
   }
 }
 
-// Grounding puts the person's lowest joint over the motion at z = 0 and only moves it
-// vertically (every person of a scene: FlowCliTest).
-TEST(GenerateTest, GroundingPutsEachPersonsLowestJointOnTheGround) {
+// Grounding puts the person's lowest joint over the motion at the corpus' toe height (the
+// features' floor is the lowest joint, a standing toe base, 3.5 cm above the sole) and only
+// moves it vertically (every person of a scene: FlowCliTest).
+TEST(GenerateTest, GroundingPutsEachPersonsLowestJointAtTheToeHeight) {
   const ToyModel& m = toy_model();
   GenerateOptions o;
   o.text = "a person walks forward";
@@ -245,11 +247,34 @@ TEST(GenerateTest, GroundingPutsEachPersonsLowestJointOnTheGround) {
   o.ground = false;
   const Scene raw = generate_scene(m.vae, m.flows, m.vocab, o);
   const Motion &g = grounded.people[0], &r = raw.people[0];
-  EXPECT_FLOAT_EQ(motion_lowest_z(g), 0.f);
+  EXPECT_NEAR(motion_lowest_z(g), kRestToeHeight_m, 1e-6);
   const float lift = g.p_W[2] - r.p_W[2];
-  EXPECT_NEAR(lift, -motion_lowest_z(r), 1e-6);
+  EXPECT_NEAR(lift, kRestToeHeight_m - motion_lowest_z(r), 1e-6);
   for (size_t i = 0; i < g.p_W.size(); ++i)
     ASSERT_NEAR(g.p_W[i] - r.p_W[i], i % 3 == 2 ? lift : 0.f, 1e-5) << i;
+}
+
+// The bundled model's walk: the contact clean-up leaves no toe base that slides while it is
+// within 5 cm of the floor (the joints' foot skating; umf score's, on the retargeted
+// humanoid, is in docs/BENCHMARKS.md), where the decoded walk slides centimetres per frame.
+TEST(GenerateTest, BundledWalkKeepsItsPlantedFeetStill) {
+  const auto models = std::filesystem::path(UMF_SOURCE_DIR) / "models";
+  const vae::VaeModel vae = vae::load_vae_model(models / "umf-small/vae.safetensors");
+  const flow::FlowModel flows = flow::load_flow_model(models / "umf-small/flows.safetensors");
+  const text::Vocab vocab = text::Vocab::load(test::bundled_vocab_path());
+  GenerateOptions o;
+  o.text = "a person walks forward.";
+  o.people = 1;
+  const Motion clean = generate_scene(vae, flows, vocab, o).people[0];
+  o.foot_lock = false;
+  const Motion raw = generate_scene(vae, flows, vocab, o).people[0];
+  const MotionMetrics before = motion_metrics(raw), after = motion_metrics(clean);
+  EXPECT_GT(before.skate_mm, 5.0);
+  EXPECT_LT(after.skate_mm, 0.05 * before.skate_mm);
+  EXPECT_GT(after.skate_samples, 60);  // the feet are planted, not lifted out of the measure
+  // it still walks: the pelvis' path is the decoded one
+  EXPECT_EQ(clean.joint(clean.num_frames() - 1, kPelvis).x(),
+            raw.joint(raw.num_frames() - 1, kPelvis).x());
 }
 
 // P-Flow training on the toy model's corpus and VAE, for `epochs`.

@@ -1,11 +1,15 @@
 // Tests for foot_lock.cpp: a sliding planted foot held still, the knee re-solved with the bone
 // lengths kept, the fades around an interval, short intervals and gaps, labels from features,
-// bad input; and the real HumanML3D kick with its own contact labels.
+// bad input; the clean-up umf generate uses (held height, swings that lift, a long slide cut
+// into steps, contacts without labels, a runner's faster planted foot, long flights landed);
+// and the real HumanML3D kick with its own contact labels.
 #include "umf/motion/foot_lock.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <string>
 
 #include "fixtures.h"
 #include "test_paths.h"
@@ -168,6 +172,195 @@ TEST(FootLockTest, BadInputIsRefusedNamingIt) {
   bad = {};
   bad.max_speed_mps = 0;
   EXPECT_THROW(lock_feet(m, contacts(10, {}), bad), Error);
+}
+
+// ---- the clean-up (hold_height, swing_clearance_m, use_labels, pelvis_speed_fraction,
+// max_flight_s) ----
+
+// A standing pose with deeply bent knees (the leg reaches 20 cm ahead of the hip), metres.
+std::array<Vector3d, kNumJoints> deep_knee_pose() {
+  std::array<Vector3d, kNumJoints> p = bent_knee_pose();
+  for (const double side : {1.0, -1.0}) {
+    const bool left = side > 0;
+    p[left ? kLeftHip : kRightHip] = {0, 0.09 * side, 0.80};
+    p[left ? kLeftKnee : kRightKnee] = {0.12, 0.10 * side, 0.45};
+  }
+  return p;
+}
+
+// The deep-knee pose standing still, its left foot (ankle and toe base) skimming 0.2 m forward
+// along the floor over frames 10..20 (toe base 1 cm up) and standing there after.
+Motion skimming_step() {
+  const auto pose = deep_knee_pose();
+  Motion m(30, kFps);
+  for (int64_t t = 0; t < 30; ++t) {
+    const double x = 0.2 * std::clamp((t - 10) / 10.0, 0.0, 1.0);
+    for (int j = 0; j < kNumJoints; ++j) {
+      Vector3d p = pose[j];
+      if (j == kLeftAnkle || j == kLeftFoot) p += Vector3d(x, 0, 0.01);
+      m.joint(t, j) = p.cast<float>();
+    }
+  }
+  return m;
+}
+
+FootLockOptions clean_up() {
+  FootLockOptions o;
+  o.rest_toe_height_m = 0.02;
+  o.hold_height = true;
+  o.swing_clearance_m = 0.065;
+  return o;
+}
+
+double horizontal_step(const Motion& m, int64_t t, int j) {
+  return (m.joint_d(t + 1, j) - m.joint_d(t, j)).head<2>().norm();
+}
+
+TEST(FootLockTest, HoldHeightPutsAPlantedToeBaseAtTheRestHeight) {
+  const int64_t T = 30;
+  const Motion before = gliding(T, 0.3);  // the toe base at z = 0
+  Motion after = before;
+  FootLockOptions o;
+  o.rest_toe_height_m = 0.02;
+  o.hold_height = true;
+  lock_feet(after, contacts(T, {{10, 19}}), o);
+  for (int64_t t = 10; t <= 19; ++t) {
+    EXPECT_NEAR(after.joint(t, kLeftFoot).z(), 0.02, 1e-6) << t;
+    EXPECT_NEAR(after.joint(t, kLeftAnkle).z(), before.joint(t, kLeftAnkle).z() + 0.02, 1e-6) << t;
+    EXPECT_NEAR((after.joint_d(t, kLeftFoot) - after.joint_d(10, kLeftFoot)).head<2>().norm(), 0.0,
+                1e-6);
+  }
+  // the height fades in and out like the spot, and is untouched beyond the 4 frames of fade
+  EXPECT_GT(after.joint(9, kLeftFoot).z(), after.joint(7, kLeftFoot).z());
+  EXPECT_GT(after.joint(7, kLeftFoot).z(), 0.f);
+  EXPECT_EQ(after.joint(5, kLeftFoot).z(), 0.f);
+  expect_leg_lengths_kept(before, after);
+}
+
+TEST(FootLockTest, ASwingBetweenContactsLiftsTravelsClearAndSetsDown) {
+  const Motion before = skimming_step();
+  Motion after = before;
+  lock_feet(after, contacts(30, {{0, 9}, {21, 29}}), clean_up());
+  const Vector3d spot_a = after.joint_d(9, kLeftFoot), spot_b = after.joint_d(21, kLeftFoot);
+  EXPECT_NEAR(spot_a.x(), 0.12, 1e-6);
+  EXPECT_NEAR(spot_b.x(), 0.32, 1e-6);
+  // 11 swing frames: two to lift on the first spot, two to land on the next
+  for (const int64_t t : {10, 11})
+    EXPECT_NEAR((after.joint_d(t, kLeftFoot) - spot_a).head<2>().norm(), 0.0, 1e-6) << t;
+  for (const int64_t t : {19, 20})
+    EXPECT_NEAR((after.joint_d(t, kLeftFoot) - spot_b).head<2>().norm(), 0.0, 1e-6) << t;
+  EXPECT_NEAR(after.joint(10, kLeftFoot).z(), 0.02 + 0.045 / 2, 1e-6);  // half way up
+  for (int64_t t = 11; t <= 19; ++t) EXPECT_GE(after.joint(t, kLeftFoot).z(), 0.065 - 1e-6) << t;
+  // so the toe base never moves while it is within 5 cm of the floor, where it skimmed before
+  MetricsOptions low;
+  low.contact_height_m = 0.05;
+  EXPECT_GT(motion_metrics(before, low).skate_mm, 2.0);
+  EXPECT_LT(motion_metrics(after, low).skate_mm, 1e-3);
+  // and it moves forward monotonically, smoothly (no step over 2.5 times the even 2 cm)
+  for (int64_t t = 0; t + 1 < 30; ++t) {
+    EXPECT_GE(after.joint(t + 1, kLeftFoot).x(), after.joint(t, kLeftFoot).x() - 1e-6) << t;
+    EXPECT_LE(horizontal_step(after, t, kLeftFoot), 0.05) << t;
+  }
+  expect_leg_lengths_kept(before, after);
+}
+
+// Feet labelled planted while they slide 1.8 m: a leg cannot hold one spot (a 2 s lock's ends
+// are 1.8 m apart), so each takes steps, and every step's spot is within reach.
+TEST(FootLockTest, ASlideTooLongToHoldBecomesSteps) {
+  const int64_t T = 60;
+  const Motion before = gliding(T, 0.9);
+  Motion after = before;
+  FootContacts both = contacts(T, {{0, 59}});
+  both[1] = both[0];
+  lock_feet(after, both, clean_up());
+  for (float v : after.p_W) ASSERT_TRUE(std::isfinite(v));
+  expect_leg_lengths_kept(before, after);
+  int spots = 1;
+  for (int64_t t = 0; t + 1 < T; ++t)  // lift-offs from the rest height
+    spots += after.joint(t, kLeftFoot).z() < 0.021f && after.joint(t + 1, kLeftFoot).z() > 0.021f;
+  EXPECT_GE(spots, 3);
+  MetricsOptions low;
+  low.contact_height_m = 0.05;
+  EXPECT_LT(motion_metrics(after, low).skate_mm, 1e-3);  // the steps are lifted
+  EXPECT_GT(motion_metrics(before, low).skate_mm, 25.0);
+}
+
+TEST(FootLockTest, WithoutLabelsALowSlowFootIsPlanted) {
+  const int64_t T = 10;
+  const Motion before = gliding(T, 0.3);  // 1 cm per frame, on the floor
+  FootLockOptions o;
+  o.use_labels = false;
+  Motion after = before;
+  lock_feet(after, contacts(T, {}), o);  // no label anywhere
+  for (int64_t t = 1; t < T; ++t)
+    EXPECT_NEAR((after.joint_d(t, kLeftFoot) - after.joint_d(0, kLeftFoot)).head<2>().norm(), 0.0,
+                1e-6)
+        << t;
+  Motion labelled = before;
+  lock_feet(labelled, contacts(T, {}));
+  EXPECT_EQ(labelled.p_W, before.p_W);
+}
+
+// A runner's planted foot can move faster than a walker's 0.95 m/s and still be slower than
+// its body: the pelvis' speed raises the limit.
+TEST(FootLockTest, AFootSlowerThanItsPelvisIsPlanted) {
+  const int64_t T = 20;
+  Motion before = gliding(T, 1.3);  // the body at 1.3 m/s
+  for (int64_t t = 0; t < T; ++t)
+    for (const int j : {kLeftAnkle, kLeftFoot})
+      before.joint(t, j).x() -= static_cast<float>(0.1 * t / kFps);  // the left foot at 1.2 m/s
+  FootLockOptions o;
+  Motion walker = before;
+  lock_feet(walker, contacts(T, {{5, 10}}), o);
+  EXPECT_EQ(walker.p_W, before.p_W);
+  o.pelvis_speed_fraction = 1.0;
+  Motion runner = before;
+  lock_feet(runner, contacts(T, {{5, 10}}), o);
+  EXPECT_NEAR(horizontal_step(runner, 6, kLeftFoot), 0.0, 1e-6);
+  EXPECT_NEAR(horizontal_step(runner, 7, kLeftFoot), 0.0, 1e-6);
+}
+
+TEST(FootLockTest, AHoverLongerThanAFlightIsLandedAndAHopIsNot) {
+  const int64_t T = 60;
+  FootLockOptions o;
+  o.max_flight_s = 0.5;
+  const Motion standing = gliding(T, 0.0);  // the toe bases at z = 0
+  Motion hover = standing;
+  motion_shift_z(hover, 0.10f);
+  lock_feet(hover, contacts(T, {}), o);
+  for (size_t i = 0; i < hover.p_W.size(); ++i)
+    ASSERT_NEAR(hover.p_W[i], standing.p_W[i], 1e-6) << i;
+  Motion hop = standing;  // 0.2 s in the air
+  for (int64_t t = 20; t < 26; ++t)
+    for (int j = 0; j < kNumJoints; ++j) hop.joint(t, j).z() += 0.10f;
+  const Motion hop_before = hop;
+  lock_feet(hop, contacts(T, {}), o);
+  EXPECT_EQ(hop.p_W, hop_before.p_W);
+}
+
+TEST(FootLockTest, BadCleanUpOptionsAreRefused) {
+  Motion m = gliding(10, 0.3);
+  const auto refused = [&](const FootLockOptions& o) {
+    try {
+      lock_feet(m, contacts(10, {}), o);
+    } catch (const Error& e) {
+      return std::string(e.what()).find("lock_feet") != std::string::npos;
+    }
+    return false;
+  };
+  FootLockOptions o = clean_up();
+  o.rest_toe_height_m = -0.01;
+  EXPECT_TRUE(refused(o));
+  o = clean_up();
+  o.swing_clearance_m = 0.01;  // below the rest height
+  EXPECT_TRUE(refused(o));
+  o = clean_up();
+  o.max_flight_s = -1;
+  EXPECT_TRUE(refused(o));
+  o = clean_up();
+  o.pelvis_speed_fraction = std::nan("");
+  EXPECT_TRUE(refused(o));
+  EXPECT_FALSE(refused(clean_up()));
 }
 
 // The real kick: its own contact labels (features.h's definition) lock the feet without

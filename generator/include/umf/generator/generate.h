@@ -11,6 +11,7 @@
 #include <mutex>
 #include <string>
 
+#include "umf/generator/corpus/rig.h"
 #include "umf/generator/flow/flow_model.h"
 #include "umf/generator/flow/sampler.h"
 #include "umf/generator/text/vocab.h"
@@ -24,8 +25,8 @@ struct GenerateOptions {
   int people = 2;             // N, 1 .. the flows' max_people
   uint64_t seed = 1;
   double seconds = 0;         // duration; 0: the VAE's training window (its longest)
-  bool ground = true;         // each person's lowest joint over the motion at z = 0 (decode_people)
-  bool foot_lock = true;      // hold the feet still over their decoded contacts (foot_lock.h)
+  bool ground = true;         // each person's lowest joint over the motion at the toe height
+  bool foot_lock = true;      // clean foot contacts (decode_people, foot_lock.h)
   flow::SamplerBudget budget;
 };
 
@@ -70,12 +71,32 @@ Scene generate_scene(const vae::VaeModel& vae, const flow::FlowModel& flows,
 
 // What decode_people does to each decoded person.
 struct DecodeOptions {
-  // Lift or lower the person so that its lowest joint over the whole motion is at z = 0: the
-  // training clips' floor is exactly that (canonical_frame), and a latent a little off the
-  // data would otherwise sink a standing person a centimetre or two into the ground.
+  // Lift or lower the person so that its lowest joint over the whole motion is at
+  // kRestToeHeight_m: the features put the training clips' floor at their lowest joint
+  // (canonical_frame), which is a standing foot's toe base, and in the corpus that toe base is
+  // 3.5 cm above the floor its sole stands on (corpus/rig.h). Without this a latent a little off
+  // the data would sink or lift a standing person by a centimetre or two.
   bool ground = true;
-  bool foot_lock = true;  // then hold the feet still over their decoded contacts
+  // Then clean the foot contacts (foot_lock.h): a person hovering longer than kMaxFlight_s is
+  // brought down to the floor; a toe base lower than 5 cm above kRestToeHeight_m and slower
+  // than 0.95 m/s or than its pelvis (kContactToePelvisSpeed) is planted and held at one spot
+  // with its toe base at kRestToeHeight_m; between two contacts the foot lifts, travels clear
+  // of the floor (toe base at kSwingToeClearance_m or higher) and is set down. The decoded
+  // contact labels are not needed: the decoded feet say where they rest.
+  // Without grounding the decoded heights are kept: the feet are then only held in place where
+  // the labels say so.
+  bool foot_lock = true;
 };
+
+// A flat foot's toe base above the floor in the training corpus; the least height of a
+// travelling foot's toe base (its sole 3 cm clear of the floor); a planted foot is slower than
+// its pelvis (in a walk or a run the swinging foot is faster than the body, the standing one
+// slower); the longest a person stays off the floor (a run's flight is about 0.1 s; the
+// corpus' highest jump, 0.25 m at the tallest character, flies 2 sqrt(2 g h) / g = 0.45 s).
+inline constexpr double kRestToeHeight_m = corpus::kToeHeight_m;
+inline constexpr double kSwingToeClearance_m = 0.065;
+inline constexpr double kContactToePelvisSpeed = 1.0;
+inline constexpr double kMaxFlight_s = 0.5;
 
 // The latents -> the scene (people's joints in W at the VAE's frame rate), `rows` feature rows
 // each (rows + 1 frames), grounded and with the feet locked as `options` say.

@@ -1,13 +1,15 @@
-// Foot locking: a generated foot that the model says is on the ground stays where it landed.
+// Foot locking: a generated foot that is planted stays where it landed, and one that moves
+// clears the floor.
 //
 // A learned generator decodes feet that drift while planted (foot skating). Its features carry a
 // contact channel per foot (features.h: 1 when the foot moves less than ~3 cm per frame within
 // 5 cm of the ground). A frame is in contact when that label says so AND the decoded toe base
 // itself is that low and that slow (a label on a foot that is high or sweeping fast is the
-// model's mistake, and holding such a foot would drag the leg). Over every contact interval the
-// foot (ankle and toe base, moved together) is held at one horizontal spot, and the knee is
-// placed again by two-bone inverse kinematics so thigh and shin keep their lengths. Around each
-// interval the correction fades in and out over `blend_frames` so the swing has no pop.
+// model's mistake, and holding such a foot would drag the leg); with use_labels off, low and
+// slow alone decide. Over every contact interval the foot (ankle and toe base, moved together)
+// is held at one horizontal spot, and the knee is placed again by two-bone inverse kinematics
+// so thigh and shin keep their lengths. Around each interval the correction fades in and out
+// over `blend_frames` so the swing has no pop.
 //
 // Legend: T = frames, f = a foot (left: ankle 7, toe base 10, knee 4, hip 1; right: 8, 11, 5, 2),
 // toe_xy[t] = the toe base's horizontal position (W's X, Y; metres), [a, b] = a contact
@@ -19,9 +21,34 @@
 //   knee'[t]  = the point at |hip - knee| from the hip and |knee - ankle| from ankle'[t], in the
 //               plane of hip, ankle' and the original knee (the leg bends the same way); when
 //               ankle' would be out of the leg's reach only the part of d[t] that keeps it in
-//               reach is applied (the foot keeps its height and slides by the remainder).
+//               reach is applied, the horizontal part first (the foot slides, or hovers, by the
+//               remainder).
 // Nothing else moves. Intervals shorter than min_frames are not locked (a flicker of the
 // label), and gaps shorter than min_frames between two intervals are closed.
+//
+// Further corrections, off by default, make the contacts clean (umf generate turns them on):
+// - hold_height: in contact the toe base is also at rest_toe_height_m (the height of a flat
+//   foot's toe base above its sole), so a planted foot neither floats nor sinks; the vertical
+//   part of d fades like the horizontal one. An interval whose spot the leg cannot reach in
+//   every frame (at 99 % of thigh + shin, or as straight as it was decoded) is cut into
+//   stretches it can reach, 3 frames apart: a foot that slid further than a leg stretches
+//   takes steps instead.
+// - swing_clearance_m > 0: a foot between two contacts [.., b] and [a', ..] (n = a' - b - 1
+//   frames) lifts, travels and is set down. With L = 2 frames to lift (1 when n < 5) and
+//   u = (t - b) / (a' - b), the toe's decoded path, corrected by (1 - u) d[b] + u d[a'] so it
+//   runs from one spot to the next, is re-timed: frame t takes the path's point at
+//     tau(t) = b + (a' - b) smoothstep((t - b - L) / (n + 1 - 2 L))   (clamped to [0, 1])
+//   so the L frames after lift-off keep the first spot and the L before landing the next one;
+//   the toe's height is at least rest + (swing_clearance_m - rest) min(1, k / L) with k the
+//   frames since lift-off (or to landing). Outside the contacts, a toe base moving faster than
+//   max_speed_mps is at least swing_clearance_m high. A foot that moves along the floor would
+//   scrape it: the toe base clears it whenever the foot moves, as the training corpus has it
+//   (generator/src/corpus/locomotion.cpp lifts the toe before it moves forward).
+// - max_flight_s > 0: first, a person none of whose joints comes down to rest_toe_height_m
+//   within max_flight_s is brought down: drop[t] = the lowest joint's height above the rest
+//   height, lowest over the frames within max_flight_s / 2 of t, averaged over the same
+//   frames and never more than frame t's own lowest joint allows; every joint of frame t is
+//   lowered by drop[t]. A flight shorter than max_flight_s (a run's, a jump's) keeps its height.
 #pragma once
 
 #include <array>
@@ -35,8 +62,16 @@ namespace umf {
 struct FootLockOptions {
   int min_frames = 3;           // shortest contact interval that is locked, and shortest gap kept
   int blend_frames = 4;         // frames over which the correction fades in before and out after
-  double max_height_m = 0.05;   // a contact frame's toe base is below this (features.h's 5 cm)
+  double max_height_m = 0.05;   // a contact frame's toe base is at most this above the rest
+                                // height (features.h's 5 cm)
   double max_speed_mps = 0.95;  // and moves slower (features.h: 0.001 m^2 per frame at 30 fps)
+  double pelvis_speed_fraction = 0.0;  // or slower than this fraction of the pelvis' horizontal
+                                       // speed, when that is more (a running foot lands faster)
+  double rest_toe_height_m = 0.0;      // a flat foot's toe base above the floor (z = 0), metres
+  bool hold_height = false;            // in contact the toe base is at rest_toe_height_m
+  double swing_clearance_m = 0.0;      // > 0: a moving foot's toe base is at least this high
+  double max_flight_s = 0.0;           // > 0: longer spells with no joint near the floor are landed
+  bool use_labels = true;              // false: the toe's height and speed alone find the contacts
 };
 
 // contact[foot][t] for the left (0) and right (1) foot, t = 0 .. T-1.
@@ -50,7 +85,8 @@ FootContacts contacts_from_features(const FeatureMatrix& features);
 // Locks the feet of `motion` in place (see above); speeds at the motion's fps, frame t moving to
 // t + 1 (the last frame: from t - 1). Throws Error when a contact vector's length is not the
 // motion's frame count or the options are out of range (min_frames >= 1, blend_frames >= 0,
-// limits > 0).
+// limits > 0, pelvis_speed_fraction and max_flight_s >= 0, rest_toe_height_m >= 0,
+// swing_clearance_m 0 or above rest_toe_height_m).
 void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOptions& options = {});
 
 }  // namespace umf
