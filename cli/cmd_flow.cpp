@@ -60,10 +60,11 @@ bool run_flow_stage(const flow::FlowTrainOptions& options, bool quiet) {
   std::optional<ProgressBar> bar;
   flow::FlowTrainCallbacks callbacks;
   callbacks.on_data = [](const flow::LatentSet& set) {
-    std::printf("latents: %zu windows of %d frames from %lld clips (%lld shorter than a window "
-                "left out), mirrored included\n",
-                set.windows.size(), set.frames, static_cast<long long>(set.clips),
-                static_cast<long long>(set.short_clips));
+    std::printf(
+        "latents: %zu windows of %d frames from %lld clips (%lld shorter than a window "
+        "left out, %lld held at their last frame to fill one), mirrored included\n",
+        set.windows.size(), set.frames, static_cast<long long>(set.clips),
+        static_cast<long long>(set.short_clips), static_cast<long long>(set.held_clips));
     std::fflush(stdout);
   };
   callbacks.on_step = [&](int, int64_t batch, int64_t batches, double) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "../common/test_paths.h"
@@ -275,6 +276,34 @@ TEST(GenerateTest, BundledWalkKeepsItsPlantedFeetStill) {
   // it still walks: the pelvis' path is the decoded one
   EXPECT_EQ(clean.joint(clean.num_frames() - 1, kPelvis).x(),
             raw.joint(raw.num_frames() - 1, kPelvis).x());
+}
+
+// A clip shorter than a window is left out of the flows' latent set, or with
+// hold_short_clips held at its last frame to fill one window; one shorter than half a window is
+// left out either way.
+TEST(GenerateTest, ShortClipsAreHeldAtTheirLastFrameWhenAsked) {
+  const ToyModel& m = toy_model();
+  const fs::path corpus = test::scratch_dir() / "short_corpus";
+  const Scene walk = walk_clip();
+  const auto cut = [&](int64_t frames) {
+    Scene s = walk;
+    s.people[0] = motion_crop(walk.people[0], 0, frames);
+    return s;
+  };
+  data::corpus_write_clip(corpus, "full", walk, nullptr);
+  data::corpus_write_clip(corpus, "short", cut(kRows * 3 / 4), nullptr);  // 1 s of 1.33
+  data::corpus_write_clip(corpus, "tiny", cut(kRows / 3), nullptr);       // under half
+  data::corpus_append_split(corpus, "train", {"full", "short", "tiny"});
+  const flow::LatentSet left = flow::encode_latent_set(m.vae, corpus, "train", false, false);
+  const flow::LatentSet held = flow::encode_latent_set(m.vae, corpus, "train", false, true);
+  EXPECT_EQ(left.short_clips, 2);
+  EXPECT_EQ(left.held_clips, 0);
+  EXPECT_EQ(held.short_clips, 1);
+  EXPECT_EQ(held.held_clips, 1);
+  ASSERT_EQ(held.windows.size(), left.windows.size() + 1);  // the short clip's one window
+  EXPECT_EQ(held.windows.back().clip, 1u);
+  EXPECT_EQ(held.captions.size(), 2u);
+  for (const float z : held.windows.back().z) ASSERT_TRUE(std::isfinite(z));
 }
 
 // P-Flow training on the toy model's corpus and VAE, for `epochs`.

@@ -49,8 +49,9 @@ json text_json(const TextHeadConfig& t) {
 }
 
 FlowTrainConfig train_from_json(const json& j, const std::string& where) {
-  const JsonReader r(j, where, {"batch", "lr", "weight_decay", "epochs", "response_epochs",
-                                "grad_clip", "warmup_steps", "text_drop", "ema", "seed"});
+  const JsonReader r(j, where,
+                     {"batch", "lr", "weight_decay", "epochs", "response_epochs", "grad_clip",
+                      "warmup_steps", "text_drop", "ema", "seed", "hold_short_clips"});
   FlowTrainConfig t;
   t.batch = r.integer("batch", 1, 65536);
   t.lr = r.number("lr", 1e-8, 1);
@@ -62,6 +63,7 @@ FlowTrainConfig train_from_json(const json& j, const std::string& where) {
   t.text_drop = r.number("text_drop", 0, 1);
   if (r.has("ema")) t.ema = r.number("ema", 0, 0.999999);
   t.seed = r.unsigned64("seed");
+  if (r.has("hold_short_clips")) t.hold_short_clips = r.boolean("hold_short_clips");
   return t;
 }
 
@@ -125,7 +127,8 @@ json flow_config_json(const FlowConfig& c) {
             {"warmup_steps", c.train.warmup_steps},
             {"text_drop", c.train.text_drop},
             {"ema", c.train.ema},
-            {"seed", c.train.seed}}},
+            {"seed", c.train.seed},
+            {"hold_short_clips", c.train.hold_short_clips}}},
           {"sampling",
            {{"prior_steps", c.sampling.prior_steps},
             {"response_steps", c.sampling.response_steps},

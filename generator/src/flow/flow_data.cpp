@@ -1,6 +1,7 @@
 // Latent training sets of the flows (flow_data.h).
 #include "umf/generator/flow/flow_data.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "umf/generator/data/dataset.h"
@@ -37,18 +38,40 @@ void add_windows(LatentSet& set, const vae::VaeModel& vae, const std::vector<Fea
   }
 }
 
+// The scene with every person's last frame repeated until it has `frames` frames.
+Scene held_to(const Scene& clip, int64_t frames) {
+  Scene held = clip;
+  for (Motion& m : held.people) {
+    const int64_t T = m.num_frames();
+    Motion longer(frames, m.fps);
+    for (int64_t t = 0; t < frames; ++t)
+      for (int j = 0; j < kNumJoints; ++j) longer.joint(t, j) = m.joint(std::min(t, T - 1), j);
+    m = std::move(longer);
+  }
+  return held;
+}
+
 }  // namespace
 
 LatentSet encode_latent_set(const vae::VaeModel& vae, const std::filesystem::path& root,
-                            const std::string& split, bool with_mirrored) {
+                            const std::string& split, bool with_mirrored, bool hold_short) {
   LatentSet set;
   set.P = vae.config.latent_tokens;
   set.R = vae.config.latent_dim;
   set.frames = vae.config.train.crop_frames;
   const data::DatasetIndex index = data::dataset_open(root, split);
   for (size_t i = 0; i < index.ids.size(); ++i) {
-    const Scene clip = data::dataset_clip(index, i);
+    Scene clip = data::dataset_clip(index, i);
     ++set.clips;
+    // feature rows at the VAE's rate: (frames at its fps) - 1; a window needs set.frames of them
+    const double seconds =
+        clip.num_frames() > 0 ? (clip.num_frames() - 1) / clip.people[0].fps : 0.0;
+    const double window_s = set.frames / vae.config.fps;
+    if (hold_short && seconds < window_s && seconds >= 0.5 * window_s) {
+      // one frame of margin at the clip's own rate, so the resampled clip covers the window
+      clip = held_to(clip, static_cast<int64_t>(std::ceil(window_s * clip.people[0].fps)) + 2);
+      ++set.held_clips;
+    }
     std::vector<Scene> variants = {clip};
     if (with_mirrored) variants.push_back(data::scene_mirror(clip));
     for (const Scene& scene : variants) {

@@ -230,9 +230,10 @@ FlowTrainResult train_flow(const FlowTrainOptions& o, const FlowTrainCallbacks& 
   std::error_code ec;
   fs::create_directories(o.out, ec);
   if (ec) fail(o.out.string(), "cannot create the output folder: " + ec.message());
-  const LatentSet train = encode_latent_set(vae, o.data, "train", true);
+  const bool hold = o.config.train.hold_short_clips;
+  const LatentSet train = encode_latent_set(vae, o.data, "train", true, hold);
   std::optional<LatentSet> val;
-  if (o.val_samples > 0) val = encode_latent_set(vae, o.data, "val", false);
+  if (o.val_samples > 0) val = encode_latent_set(vae, o.data, "val", false, hold);
   if (callbacks.on_data) callbacks.on_data(train);
 
   StageLoss loss(o.stage, model, vocab);

@@ -42,6 +42,9 @@ struct FlowTrainConfig {
   float ema = 0.f;          // the model file keeps an EMA of the weights with this decay per
                             // step (0: the last step's weights; JSON: optional, default 0)
   uint64_t seed = 1;
+  bool hold_short_clips = false;  // a clip shorter than a window, but at least half of one,
+                                  // joins the latent set held at its last frame to fill it
+                                  // (JSON: optional, default false)
   bool operator==(const FlowTrainConfig&) const = default;
 };
 

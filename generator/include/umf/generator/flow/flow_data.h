@@ -31,10 +31,14 @@ struct LatentSet {
   std::vector<LatentWindow> windows;
   int64_t clips = 0;        // clips read
   int64_t short_clips = 0;  // clips shorter than one window, left out
+  int64_t held_clips = 0;   // clips shorter than one window, held at their last frame to fill it
 };
 
+// With hold_short, a clip shorter than one window but at least half of one is extended by
+// repeating its last frame (every person standing as it ended: a bow, a wave, a jump that ends
+// before the window does) and encoded as one window from its start.
 // Throws umf::Error naming the folder when the split has no clip long enough for one window.
 LatentSet encode_latent_set(const vae::VaeModel& vae, const std::filesystem::path& root,
-                            const std::string& split, bool with_mirrored);
+                            const std::string& split, bool with_mirrored, bool hold_short = false);
 
 }  // namespace umf::flow
