@@ -3,7 +3,7 @@
 report them, from the `umf` binary alone.
 
   bench/model_quality.py [--model DIR] [--corpus out/corpus] [--clips 40] [--seeds 1,2,3]
-                         [--input-limit S] [--stage-ratio R]
+                         [--input-limit S] [--stage-ratio R] [--cfg W] [--no-foot-lock]
 
 1. VAE: `umf vae roundtrip` of every clip of the corpus' test split; the mean joint position
    error pooled over person-frames (each clip's error weighted by persons x frames).
@@ -99,7 +99,9 @@ def generation_figures(a, seeds, work, figures):
             scene = f"{work}/p{i}_s{seed}.npz"
             run([a.umf, "generate", "--text", prompt, "--people", str(people), "--seed",
                  str(seed), "--out", scene] + (["--model", a.model] if a.model else []) +
-                (["--stage-ratio", str(a.stage_ratio)] if a.stage_ratio is not None else []))
+                (["--stage-ratio", str(a.stage_ratio)] if a.stage_ratio is not None else []) +
+                (["--cfg", str(a.cfg)] if a.cfg is not None else []) +
+                (["--no-foot-lock"] if a.no_foot_lock else []))
             r = score(a.umf, scene, f"{work}/p{i}_s{seed}.json")
             reports.append(r)
             plausible += r["verdict"] == "plausible"
@@ -131,6 +133,10 @@ def main():
                     help="umf vae roundtrip's --input-limit (default its own)")
     ap.add_argument("--stage-ratio", type=float, default=None,
                     help="umf generate's --stage-ratio (default its own)")
+    ap.add_argument("--cfg", type=float, default=None,
+                    help="umf generate's --cfg (default the model's)")
+    ap.add_argument("--no-foot-lock", action="store_true",
+                    help="umf generate --no-foot-lock (the decoded feet, grounded)")
     ap.add_argument("--no-vae", action="store_true", help="skip 1. and 2. (a flows-only check)")
     ap.add_argument("--no-prompts", action="store_true", help="skip 3. (a folder with a VAE only)")
     a = ap.parse_args()

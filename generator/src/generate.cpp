@@ -8,6 +8,7 @@
 #include "umf/motion/error.h"
 #include "umf/motion/features.h"
 #include "umf/motion/foot_lock.h"
+#include "umf/motion/kinematics.h"
 
 namespace umf::gen {
 namespace {
@@ -51,6 +52,9 @@ Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<floa
     FeatureMatrix features(rows, kFeatureDim);
     std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
     Motion motion = motion_from_features(features, CanonicalFrame{}, vae.config.fps);
+    // the decoder's bones stretch by centimetres from frame to frame; on one rigid skeleton
+    // the feet that are cleaned below are the feet a retargeted humanoid can follow
+    if (options.foot_lock) motion = motion_rigidify(motion);
     if (options.ground) motion_shift_z(motion, kRestToeHeight_m - motion_lowest_z(motion));
     if (options.foot_lock)
       lock_feet(motion, contacts_from_features(features), clean_contacts(options.ground));

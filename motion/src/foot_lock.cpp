@@ -284,6 +284,48 @@ std::vector<Interval> holdable_parts(const Motion& m, const Leg& leg, const Inte
   return parts;
 }
 
+// A spell off the floor (the lowest joint more than kAirborne_m above rest_toe_height_m) is a
+// flight only if the body rose enough for it: a fall from the pelvis' rise h over the spell
+// takes 2 sqrt(2 h / g), and a spell longer than that plus kFlightSlackFrames is a hover. A
+// hover's frames are lowered until their lowest joint is at the rest height, the drop spread
+// over kFlightSlackFrames each side (never below the floor).
+constexpr double kAirborne_m = 0.01;
+constexpr int64_t kFlightSlackFrames = 2;
+constexpr double kGravity_mps2 = 9.81;
+
+void land_unballistic_flights(Motion& m, const FootLockOptions& o) {
+  const int64_t T = m.num_frames();
+  std::vector<double> lowest(T), gap(T, 0.0);
+  for (int64_t t = 0; t < T; ++t) {
+    lowest[t] = m.joint_d(t, 0).z();
+    for (int j = 1; j < kNumJoints; ++j) lowest[t] = std::min(lowest[t], m.joint_d(t, j).z());
+  }
+  const auto airborne = [&](int64_t t) { return lowest[t] > o.rest_toe_height_m + kAirborne_m; };
+  for (int64_t first = 0; first < T; ++first) {
+    if (!airborne(first)) continue;
+    int64_t last = first;
+    while (last + 1 < T && airborne(last + 1)) ++last;
+    // take-off and landing: the frames on the floor either side (the spell's ends at the clip's)
+    const int64_t before = std::max<int64_t>(0, first - 1), after = std::min(T - 1, last + 1);
+    double top = m.joint_d(first, kPelvis).z();
+    for (int64_t t = first; t <= last; ++t) top = std::max(top, m.joint_d(t, kPelvis).z());
+    const double rise = std::max(
+        0.0, top - std::min(m.joint_d(before, kPelvis).z(), m.joint_d(after, kPelvis).z()));
+    const double fall_s = 2.0 * std::sqrt(2.0 * rise / kGravity_mps2);
+    if ((last - first + 1) / m.fps > fall_s + kFlightSlackFrames / m.fps)
+      for (int64_t t = first; t <= last; ++t) gap[t] = lowest[t] - o.rest_toe_height_m;
+    first = last;
+  }
+  for (int64_t t = 0; t < T; ++t) {
+    double sum = 0.0;
+    for (int64_t k = t - kFlightSlackFrames; k <= t + kFlightSlackFrames; ++k)
+      sum += gap[std::clamp<int64_t>(k, 0, T - 1)];
+    const double drop = std::min(sum / static_cast<double>(2 * kFlightSlackFrames + 1),
+                                 std::max(0.0, lowest[t] - o.rest_toe_height_m));
+    for (int j = 0; j < kNumJoints; ++j) m.joint(t, j).z() -= static_cast<float>(drop);
+  }
+}
+
 // The body brought down where no joint came near the floor for longer than a flight: d[t] =
 // the lowest joint's height above rest_toe_height_m, lowest over the frames within half of
 // max_flight_s of t, spread by a running mean over the same frames; every joint of frame t is
@@ -311,6 +353,7 @@ void land_long_flights(Motion& m, const FootLockOptions& o) {
   }
   for (int64_t t = 0; t < T; ++t)
     for (int j = 0; j < kNumJoints; ++j) m.joint(t, j).z() -= static_cast<float>(drop[t]);
+  land_unballistic_flights(m, o);
 }
 
 }  // namespace

@@ -92,8 +92,9 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   EXPECT_EQ(a.extra_meta["generate"]["foot_lock"], true);
   EXPECT_EQ(a.extra_meta["generate"]["ground"], true);
   EXPECT_EQ(a.source["kind"], "generated");
-  // --no-foot-lock: the raw decoding. The clean-up moves the legs below the hips, and the rest
-  // of a body only up or down, all of it together (a hover landed)
+  // --no-foot-lock: the raw decoding. The clean-up puts each person on one rigid skeleton (every
+  // bone one length over the motion), keeps the pelvis' path over the floor and puts nothing
+  // under the floor
   r = run_umf(gen + (m.dir / "raw.npz").string() + " --no-foot-lock", m.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Scene raw = scene_read(m.dir / "raw.npz");
@@ -101,19 +102,23 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   EXPECT_EQ(raw.extra_meta["generate"]["ground"], true);
   for (const Motion& person : raw.people) EXPECT_NEAR(motion_lowest_z(person), 0.035f, 1e-6);
   ASSERT_EQ(raw.num_frames(), a.num_frames());
-  for (int n = 0; n < 3; ++n)
-    for (int64_t t = 0; t < a.num_frames(); ++t) {
-      const float dz = a.people[n].joint(t, kPelvis).z() - raw.people[n].joint(t, kPelvis).z();
-      EXPECT_LE(dz, 1e-6f);  // landed, never lifted
-      for (int j = 0; j < kNumJoints; ++j) {
-        if (j == kLeftKnee || j == kRightKnee || j == kLeftAnkle || j == kRightAnkle ||
-            j == kLeftFoot || j == kRightFoot)
-          continue;
-        const Eigen::Vector3f d = a.people[n].joint(t, j) - raw.people[n].joint(t, j);
-        ASSERT_EQ(d.head<2>(), Eigen::Vector2f::Zero()) << n << " " << t << " " << j;
-        ASSERT_NEAR(d.z(), dz, 1e-5) << n << " " << t << " " << j;
-      }
+  for (int n = 0; n < 3; ++n) {
+    const Motion &clean = a.people[n], &decoded = raw.people[n];
+    for (int64_t t = 0; t < clean.num_frames(); ++t) {
+      const Eigen::Vector3f d = clean.joint(t, kPelvis) - decoded.joint(t, kPelvis);
+      EXPECT_NEAR(d.head<2>().norm(), 0.f, 1e-5) << n << " " << t;
     }
+    EXPECT_GE(motion_lowest_z(clean), 0.035f - 1e-5f);  // nothing under the floor
+    for (int j = 1; j < kNumJoints; ++j) {
+      float lo = 1e9f, hi = -1e9f;
+      for (int64_t t = 0; t < clean.num_frames(); ++t) {
+        const float len = (clean.joint(t, j) - clean.joint(t, kParents[j])).norm();
+        lo = std::min(lo, len);
+        hi = std::max(hi, len);
+      }
+      EXPECT_LT(hi - lo, 1e-4f) << "person " << n << " bone " << j;
+    }
+  }
   // deterministic: the same command gives the same bytes
   r = run_umf(gen + (m.dir / "b.npz").string(), m.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;

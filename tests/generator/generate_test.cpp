@@ -174,6 +174,7 @@ PelvisMotion pelvis_motion(const ToyModel& m, const std::string& prompt) {
     o.people = 1;
     o.seed = static_cast<uint64_t>(seed);
     o.budget.prior_steps = 20;
+    o.foot_lock = false;  // what the flow made of the prompt (the clean-up: foot_lock_test.cpp)
     const Scene s = generate_scene(m.vae, m.flows, m.vocab, o);
     const Motion& p = s.people[0];
     const int64_t last = p.num_frames() - 1;

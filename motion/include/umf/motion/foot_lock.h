@@ -48,7 +48,11 @@
 //   within max_flight_s is brought down: drop[t] = the lowest joint's height above the rest
 //   height, lowest over the frames within max_flight_s / 2 of t, averaged over the same
 //   frames and never more than frame t's own lowest joint allows; every joint of frame t is
-//   lowered by drop[t]. A flight shorter than max_flight_s (a run's, a jump's) keeps its height.
+//   lowered by drop[t]. Then every spell off the floor (the lowest joint more than 1 cm above
+//   the rest height) that lasts longer than a fall from the pelvis' rise h over it allows,
+//   2 sqrt(2 h / g) + 2 frames, is a hover, not a flight: its frames come down until their
+//   lowest joint is at the rest height (the drop spread over 2 frames each side, never below
+//   the floor). A real flight (a run's, a jump's) keeps its height.
 #pragma once
 
 #include <array>
