@@ -1,4 +1,4 @@
-// Foot locking over the decoded contact intervals (foot_lock.h).
+// Foot contact clean-up: hovers landed, contacts held, swings lifted (foot_lock.h).
 #include "umf/motion/foot_lock.h"
 
 #include <algorithm>
@@ -284,6 +284,16 @@ std::vector<Interval> holdable_parts(const Motion& m, const Leg& leg, const Inte
   return parts;
 }
 
+// The lowest joint's height in every frame (metres).
+std::vector<double> lowest_joint_z(const Motion& m) {
+  std::vector<double> lowest(static_cast<size_t>(m.num_frames()));
+  for (int64_t t = 0; t < m.num_frames(); ++t) {
+    lowest[t] = m.joint_d(t, 0).z();
+    for (int j = 1; j < kNumJoints; ++j) lowest[t] = std::min(lowest[t], m.joint_d(t, j).z());
+  }
+  return lowest;
+}
+
 // A spell off the floor (the lowest joint more than kAirborne_m above rest_toe_height_m) is a
 // flight only if the body rose enough for it: a fall from the pelvis' rise h over the spell
 // takes 2 sqrt(2 h / g), and a spell longer than that plus kFlightSlackFrames is a hover. A
@@ -295,11 +305,8 @@ constexpr double kGravity_mps2 = 9.81;
 
 void land_unballistic_flights(Motion& m, const FootLockOptions& o) {
   const int64_t T = m.num_frames();
-  std::vector<double> lowest(T), gap(T, 0.0);
-  for (int64_t t = 0; t < T; ++t) {
-    lowest[t] = m.joint_d(t, 0).z();
-    for (int j = 1; j < kNumJoints; ++j) lowest[t] = std::min(lowest[t], m.joint_d(t, j).z());
-  }
+  const std::vector<double> lowest = lowest_joint_z(m);
+  std::vector<double> gap(T, 0.0);
   const auto airborne = [&](int64_t t) { return lowest[t] > o.rest_toe_height_m + kAirborne_m; };
   for (int64_t first = 0; first < T; ++first) {
     if (!airborne(first)) continue;
@@ -333,11 +340,8 @@ void land_unballistic_flights(Motion& m, const FootLockOptions& o) {
 void land_long_flights(Motion& m, const FootLockOptions& o) {
   const int64_t T = m.num_frames();
   const int64_t half = std::max<int64_t>(1, std::llround(0.5 * o.max_flight_s * m.fps));
-  std::vector<double> lowest(T), gap(T, 0.0), drop(T, 0.0);
-  for (int64_t t = 0; t < T; ++t) {
-    lowest[t] = m.joint_d(t, 0).z();
-    for (int j = 1; j < kNumJoints; ++j) lowest[t] = std::min(lowest[t], m.joint_d(t, j).z());
-  }
+  const std::vector<double> lowest = lowest_joint_z(m);
+  std::vector<double> gap(T, 0.0), drop(T, 0.0);
   for (int64_t t = 0; t < T; ++t) {
     double low = lowest[t];
     for (int64_t k = std::max<int64_t>(0, t - half); k <= std::min(T - 1, t + half); ++k)
