@@ -294,6 +294,21 @@ std::vector<double> lowest_joint_z(const Motion& m) {
   return lowest;
 }
 
+// Lowers every joint of frame t by the mean of gap over the frames within `half` of t (the
+// clip's ends repeated), never by more than frame t's lowest joint stands above the rest height:
+// nothing goes under the floor.
+void lower_by_spread_gap(Motion& m, const std::vector<double>& lowest,
+                         const std::vector<double>& gap, int64_t half, double rest_m) {
+  const int64_t T = m.num_frames();
+  for (int64_t t = 0; t < T; ++t) {
+    double sum = 0.0;
+    for (int64_t k = t - half; k <= t + half; ++k) sum += gap[std::clamp<int64_t>(k, 0, T - 1)];
+    const double drop =
+        std::min(sum / static_cast<double>(2 * half + 1), std::max(0.0, lowest[t] - rest_m));
+    for (int j = 0; j < kNumJoints; ++j) m.joint(t, j).z() -= static_cast<float>(drop);
+  }
+}
+
 // A spell off the floor (the lowest joint more than kAirborne_m above rest_toe_height_m) is a
 // flight only if the body rose enough for it: a fall from the pelvis' rise h over the spell
 // takes 2 sqrt(2 h / g), and a spell longer than that plus kFlightSlackFrames is a hover. A
@@ -323,14 +338,7 @@ void land_unballistic_flights(Motion& m, const FootLockOptions& o) {
       for (int64_t t = first; t <= last; ++t) gap[t] = lowest[t] - o.rest_toe_height_m;
     first = last;
   }
-  for (int64_t t = 0; t < T; ++t) {
-    double sum = 0.0;
-    for (int64_t k = t - kFlightSlackFrames; k <= t + kFlightSlackFrames; ++k)
-      sum += gap[std::clamp<int64_t>(k, 0, T - 1)];
-    const double drop = std::min(sum / static_cast<double>(2 * kFlightSlackFrames + 1),
-                                 std::max(0.0, lowest[t] - o.rest_toe_height_m));
-    for (int j = 0; j < kNumJoints; ++j) m.joint(t, j).z() -= static_cast<float>(drop);
-  }
+  lower_by_spread_gap(m, lowest, gap, kFlightSlackFrames, o.rest_toe_height_m);
 }
 
 // The body brought down where no joint came near the floor for longer than a flight: d[t] =
@@ -341,23 +349,14 @@ void land_long_flights(Motion& m, const FootLockOptions& o) {
   const int64_t T = m.num_frames();
   const int64_t half = std::max<int64_t>(1, std::llround(0.5 * o.max_flight_s * m.fps));
   const std::vector<double> lowest = lowest_joint_z(m);
-  std::vector<double> gap(T, 0.0), drop(T, 0.0);
+  std::vector<double> gap(T, 0.0);
   for (int64_t t = 0; t < T; ++t) {
     double low = lowest[t];
     for (int64_t k = std::max<int64_t>(0, t - half); k <= std::min(T - 1, t + half); ++k)
       low = std::min(low, lowest[k]);
     gap[t] = std::max(0.0, low - o.rest_toe_height_m);
   }
-  for (int64_t t = 0; t < T; ++t) {
-    double sum = 0.0;
-    for (int64_t k = t - half; k <= t + half; ++k) sum += gap[std::clamp<int64_t>(k, 0, T - 1)];
-    // never below the floor: no joint of frame t goes under the rest height
-    drop[t] = std::min(sum / static_cast<double>(2 * half + 1),
-                       std::max(0.0, lowest[t] - o.rest_toe_height_m));
-  }
-  for (int64_t t = 0; t < T; ++t)
-    for (int j = 0; j < kNumJoints; ++j) m.joint(t, j).z() -= static_cast<float>(drop[t]);
-  land_unballistic_flights(m, o);
+  lower_by_spread_gap(m, lowest, gap, half, o.rest_toe_height_m);
 }
 
 }  // namespace
@@ -388,7 +387,10 @@ void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOption
   if (!(options.rest_toe_height_m >= 0) || !std::isfinite(options.swing_clearance_m) ||
       !(options.swing_clearance_m == 0 || options.swing_clearance_m > options.rest_toe_height_m))
     fail("lock_feet", "rest_toe_height_m must be >= 0 and swing_clearance_m 0 or above it");
-  if (options.max_flight_s > 0) land_long_flights(motion, options);
+  if (options.max_flight_s > 0) {
+    land_long_flights(motion, options);
+    land_unballistic_flights(motion, options);
+  }
   for (int f = 0; f < 2; ++f) {
     const Leg& leg = kLegs[f];
     std::vector<Interval> intervals;

@@ -64,12 +64,11 @@ LatentSet encode_latent_set(const vae::VaeModel& vae, const std::filesystem::pat
     Scene clip = data::dataset_clip(index, i);
     ++set.clips;
     // feature rows at the VAE's rate: (frames at its fps) - 1; a window needs set.frames of them
-    const double seconds =
-        clip.num_frames() > 0 ? (clip.num_frames() - 1) / clip.people[0].fps : 0.0;
+    const double seconds = clip.num_frames() > 0 ? (clip.num_frames() - 1) / clip.fps() : 0.0;
     const double window_s = set.frames / vae.config.fps;
     if (hold_short && seconds < window_s && seconds >= 0.5 * window_s) {
       // one frame of margin at the clip's own rate, so the resampled clip covers the window
-      clip = held_to(clip, static_cast<int64_t>(std::ceil(window_s * clip.people[0].fps)) + 2);
+      clip = held_to(clip, static_cast<int64_t>(std::ceil(window_s * clip.fps())) + 2);
       ++set.held_clips;
     }
     std::vector<Scene> variants = {clip};
