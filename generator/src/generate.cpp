@@ -30,6 +30,7 @@ FootLockOptions clean_contacts(bool grounded) {
   o.pelvis_speed_fraction = kContactToePelvisSpeed;
   o.max_flight_s = kMaxFlight_s;
   o.swing_clearance_m = kSwingToeClearance_m;
+  o.anchor_double_support = true;
   return o;
 }
 

@@ -66,6 +66,11 @@ std::vector<Eigen::Vector3d> hold_offsets(const Motion& m, int toe, const Interv
   return d;
 }
 
+// Frames a swing takes to lift the toe base to its clearance (and to set it down).
+constexpr int kLiftFrames = 2;
+// A toe base moving more than this per frame (0.3 m/s) swings; a slower one shuffles.
+constexpr double kSwingStep_m = 0.01;
+
 // One foot's corrections d[t] (applied to its ankle and toe base) and the weights of the fades
 // (the strongest interval wins where two overlap); heights and re-timing as foot_lock.h says.
 class FootPath {
@@ -117,12 +122,36 @@ class FootPath {
     }
   }
 
+  // The frames between the clip's edge and its first (or last) held interval, where no swing
+  // reaches: a foot that swings there while low (the decoded leg could not hold it) lifts off
+  // after the interval, or comes down before it, over the swing's L = 2 frames (the first on
+  // the interval's spot, as a swing's). `from` is the
+  // interval's edge frame, `step` -1 (toward the clip's start) or +1 (toward its end).
+  void edge_swing(int64_t from, int step) {
+    const int64_t T = m_.num_frames();
+    int64_t moving_until = from;  // the farthest frame from `from` that moves low
+    for (int64_t t = from + step; t >= 0 && t < T; t += step) {
+      const int64_t a = std::min(t, t - step), b = std::max(t, t - step);
+      const Eigen::Vector3d p0 = toe(a) + d_[a], p1 = toe(b) + d_[b];
+      if ((p1 - p0).head<2>().norm() > kSwingStep_m &&
+          std::min(p0.z(), p1.z()) < o_.rest_toe_height_m + o_.max_height_m)
+        moving_until = t;
+    }
+    const double clearance = o_.swing_clearance_m - o_.rest_toe_height_m;
+    const Eigen::Vector3d spot = toe(from) + d_[from];
+    for (int64_t t = from + step; t != moving_until + step; t += step) {
+      const double rise = std::min(1.0, static_cast<double>(std::abs(t - from)) / kLiftFrames);
+      if (rise < 1.0) d_[t].head<2>() = (spot - toe(t)).head<2>();  // lifting on the spot
+      d_[t].z() = std::max(d_[t].z(), o_.rest_toe_height_m + clearance * rise - toe(t).z());
+    }
+  }
+
   // The swing between two held intervals, the last frame b of one and the first a of the next:
   // lift, travel clear of the floor, set down.
   void swing(int64_t b, int64_t a) {
     const int64_t n = a - b - 1;
     if (n < 1) return;
-    const int lift = n >= 5 ? 2 : 1;
+    const int lift = n >= 5 ? kLiftFrames : 1;
     const double span = static_cast<double>(a - b);
     const Eigen::Vector3d d_b = d_[b], d_a = d_[a];
     const auto correction = [&](double tau) { return d_b + (tau - b) / span * (d_a - d_b); };
@@ -359,6 +388,48 @@ void land_long_flights(Motion& m, const FootLockOptions& o) {
   lower_by_spread_gap(m, lowest, gap, half, o.rest_toe_height_m);
 }
 
+// While both feet are in contact the body cannot travel: a decoded person gliding along the
+// floor (pelvis and both toe bases stepping the same way, as a standing person drifting) is
+// moved back, from that frame on, by the part of the step all three share: per axis, the
+// smallest of the three where all step the same way, when neither toe moves as fast as a swing
+// (kSwingStep_m). A foot that swings (a slow walk's swing counts as low and slow), feet sliding
+// while the pelvis goes the other way (a decoded squat's), or a pelvis moving over still feet are
+// left to the holds.
+Eigen::Vector2d shared_step(const Motion& m, int64_t t) {
+  Eigen::Vector2d shared = Eigen::Vector2d::Zero();
+  for (int k = 0; k < 2; ++k) {
+    double smallest = 0.0;
+    int sign = 0;
+    bool same = true;
+    for (int j :
+         {static_cast<int>(kPelvis), static_cast<int>(kLeftFoot), static_cast<int>(kRightFoot)}) {
+      const double step = m.joint_d(t, j)[k] - m.joint_d(t - 1, j)[k];
+      const int s = (step > 0.0) - (step < 0.0);
+      if (s == 0 || (sign != 0 && s != sign)) same = false;
+      if (sign == 0 || std::abs(step) < smallest) smallest = std::abs(step);
+      sign = s;
+    }
+    if (same) shared[k] = sign * smallest;
+  }
+  for (int toe : {kLeftFoot, kRightFoot})
+    if ((m.joint_d(t, toe) - m.joint_d(t - 1, toe)).head<2>().norm() > kSwingStep_m)
+      return Eigen::Vector2d::Zero();  // a foot swings: the body travels on its steps
+  return shared;
+}
+
+void anchor_double_support(Motion& m, const std::array<std::vector<bool>, 2>& contact) {
+  const Motion decoded = m;  // the steps are the decoded ones (m moves as it goes)
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  for (int64_t t = 1; t < m.num_frames(); ++t) {
+    const bool both = contact[0][t - 1] && contact[0][t] && contact[1][t - 1] && contact[1][t];
+    if (both) offset -= shared_step(decoded, t);
+    for (int j = 0; j < kNumJoints; ++j) {
+      m.joint(t, j).x() += static_cast<float>(offset.x());
+      m.joint(t, j).y() += static_cast<float>(offset.y());
+    }
+  }
+}
+
 }  // namespace
 
 FootContacts contacts_from_features(const FeatureMatrix& features) {
@@ -391,6 +462,12 @@ void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOption
     land_long_flights(motion, options);
     land_unballistic_flights(motion, options);
   }
+  if (options.anchor_double_support) {
+    std::array<std::vector<bool>, 2> gated;
+    for (int f = 0; f < 2; ++f)
+      gated[f] = gated_contacts(motion, contact[f], kLegs[f].toe, options);
+    anchor_double_support(motion, gated);
+  }
   for (int f = 0; f < 2; ++f) {
     const Leg& leg = kLegs[f];
     std::vector<Interval> intervals;
@@ -412,6 +489,10 @@ void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOption
     if (options.swing_clearance_m > 0) {
       for (size_t k = 1; k < intervals.size(); ++k)
         path.swing(intervals[k - 1].last, intervals[k].first);
+      if (!intervals.empty()) {
+        path.edge_swing(intervals.front().first, -1);
+        path.edge_swing(intervals.back().last, +1);
+      }
       path.clear_moving(held);
     }
     const std::vector<Eigen::Vector3d>& d = path.offsets();

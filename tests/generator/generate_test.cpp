@@ -274,9 +274,11 @@ TEST(GenerateTest, BundledWalkKeepsItsPlantedFeetStill) {
   EXPECT_GT(before.skate_mm, 5.0);
   EXPECT_LT(after.skate_mm, 0.05 * before.skate_mm);
   EXPECT_GT(after.skate_samples, 60);  // the feet are planted, not lifted out of the measure
-  // it still walks: the pelvis' path is the decoded one
-  EXPECT_EQ(clean.joint(clean.num_frames() - 1, kPelvis).x(),
-            raw.joint(raw.num_frames() - 1, kPelvis).x());
+  // it still walks: the pelvis' path is the decoded one (within 5 cm of its 4.7 m: a glide on
+  // both feet in a double support is held back)
+  EXPECT_GT(raw.joint(raw.num_frames() - 1, kPelvis).x() - raw.joint(0, kPelvis).x(), 3.0);
+  EXPECT_NEAR(clean.joint(clean.num_frames() - 1, kPelvis).x(),
+              raw.joint(raw.num_frames() - 1, kPelvis).x(), 0.05);
 }
 
 // A clip shorter than a window is left out of the flows' latent set, or with

@@ -1,7 +1,8 @@
 // Tests for foot_lock.cpp: a sliding planted foot held still, the knee re-solved with the bone
 // lengths kept, the fades around an interval, short intervals and gaps, labels from features,
 // bad input; the clean-up umf generate uses (held height, swings that lift, a long slide cut
-// into steps, contacts without labels, a runner's faster planted foot, long flights landed);
+// into steps, contacts without labels, a runner's faster planted foot, long flights landed, a
+// swing at the clip's end lifted, a body gliding on both feet held back);
 // and the real HumanML3D kick with its own contact labels.
 #include "umf/motion/foot_lock.h"
 
@@ -336,6 +337,89 @@ TEST(FootLockTest, AHoverLongerThanAFlightIsLandedAndAHopIsNot) {
   const Motion hop_before = hop;
   lock_feet(hop, contacts(T, {}), o);
   EXPECT_EQ(hop.p_W, hop_before.p_W);
+}
+
+// The deep-knee pose standing still, then from frame 20 its left foot moving forward along the
+// floor (toe base at clean_up's 2 cm rest height) by `step` metres a frame to the clip's end.
+Motion foot_moving_at_the_end(double step) {
+  const auto pose = deep_knee_pose();
+  Motion m(30, kFps);
+  for (int64_t t = 0; t < 30; ++t)
+    for (int j = 0; j < kNumJoints; ++j) {
+      Vector3d p = pose[j];
+      if (j == kLeftAnkle || j == kLeftFoot)
+        p += Vector3d(step * std::max<int64_t>(0, t - 19), 0, 0.02);
+      m.joint(t, j) = p.cast<float>();
+    }
+  return m;
+}
+
+// No contact follows the last one, so no swing reaches these frames: a foot still moving like a
+// swing there lifts off; one shuffling slower than a swing stays on the floor.
+TEST(FootLockTest, AFootSwingingAtTheClipsEndLiftsOff) {
+  const Motion before = foot_moving_at_the_end(0.02);  // 0.6 m/s
+  Motion after = before;
+  lock_feet(after, contacts(30, {{0, 19}}), clean_up());
+  EXPECT_NEAR(after.joint(19, kLeftFoot).z(), 0.02, 1e-6);
+  // the first frame lifts on the spot (at least half way up), then the foot travels clear
+  EXPECT_NEAR((after.joint_d(20, kLeftFoot) - after.joint_d(19, kLeftFoot)).head<2>().norm(), 0.0,
+              1e-6);
+  EXPECT_GE(after.joint(20, kLeftFoot).z(), 0.02 + 0.045 / 2 - 1e-6);
+  for (int64_t t = 21; t < 30; ++t) EXPECT_NEAR(after.joint(t, kLeftFoot).z(), 0.065, 1e-6) << t;
+  MetricsOptions low;
+  low.contact_height_m = 0.05;
+  EXPECT_GT(motion_metrics(before, low).skate_mm, 2.0);
+  EXPECT_LT(motion_metrics(after, low).skate_mm, 1e-3);
+  expect_leg_lengths_kept(before, after);
+
+  const Motion shuffle = foot_moving_at_the_end(0.005);  // 0.15 m/s
+  Motion kept = shuffle;
+  lock_feet(kept, contacts(30, {{0, 19}}), clean_up());
+  for (int64_t t = 20; t < 30; ++t) EXPECT_NEAR(kept.joint(t, kLeftFoot).z(), 0.02, 1e-6) << t;
+}
+
+// A standing body drifting on both planted feet (0.15 m/s, slower than a swing) is held back:
+// the pelvis stays and the feet with it. Without the option the drift stays.
+TEST(FootLockTest, ABodyGlidingOnBothFeetIsHeldBack) {
+  const int64_t T = 40;
+  const Motion before = gliding(T, 0.15);
+  FootLockOptions o = clean_up();
+  o.use_labels = false;
+  o.anchor_double_support = true;
+  Motion after = before;
+  lock_feet(after, contacts(T, {}), o);
+  for (int64_t t = 1; t < T; ++t) {
+    for (const int j : {kPelvis, kLeftFoot, kRightFoot})
+      ASSERT_NEAR((after.joint_d(t, j) - after.joint_d(0, j)).head<2>().norm(), 0.0, 1e-6)
+          << "frame " << t << " joint " << j;
+  }
+  o.anchor_double_support = false;
+  Motion drifting = before;
+  lock_feet(drifting, contacts(T, {}), o);
+  EXPECT_NEAR(drifting.joint(T - 1, kPelvis).x() - drifting.joint(0, kPelvis).x(),
+              0.15 * (T - 1) / kFps, 1e-5);
+}
+
+// What travels on its steps is not held back: a pelvis moving over still feet, and feet sliding
+// forward under a pelvis going back (a decoded squat's), keep the pelvis' path.
+TEST(FootLockTest, ABodyMovingOverItsFeetIsNotHeldBack) {
+  const int64_t T = 30;
+  FootLockOptions o = clean_up();
+  o.use_labels = false;
+  o.anchor_double_support = true;
+  Motion over = gliding(T, 0.3);
+  Motion against = gliding(T, -0.1);
+  for (int64_t t = 0; t < T; ++t)
+    for (const int j : {kLeftAnkle, kLeftFoot, kRightAnkle, kRightFoot}) {
+      over.joint(t, j).x() -= static_cast<float>(0.3 * t / kFps);     // the feet stay
+      against.joint(t, j).x() += static_cast<float>(0.2 * t / kFps);  // the feet go forward
+    }
+  for (Motion before : {over, against}) {
+    Motion after = before;
+    lock_feet(after, contacts(T, {}), o);
+    for (int64_t t = 0; t < T; ++t)
+      ASSERT_NEAR(after.joint(t, kPelvis).x(), before.joint(t, kPelvis).x(), 1e-6) << t;
+  }
 }
 
 TEST(FootLockTest, BadCleanUpOptionsAreRefused) {

@@ -40,10 +40,21 @@
 //     tau(t) = b + (a' - b) smoothstep((t - b - L) / (n + 1 - 2 L))   (clamped to [0, 1])
 //   so the L frames after lift-off keep the first spot and the L before landing the next one;
 //   the toe's height is at least rest + (swing_clearance_m - rest) min(1, k / L) with k the
-//   frames since lift-off (or to landing). Outside the contacts, a toe base moving faster than
-//   max_speed_mps is at least swing_clearance_m high. A foot that moves along the floor would
-//   scrape it: the toe base clears it whenever the foot moves, as the training corpus has it
-//   (generator/src/corpus/locomotion.cpp lifts the toe before it moves forward).
+//   frames since lift-off (or to landing). Before the first contact and after the last, where
+//   no swing reaches, a toe base that moves low and faster than 1 cm per frame (0.3 m/s) lifts
+//   off the same way (the first frame on the spot) up to the last such frame: a decoded foot
+//   the leg could not hold to the clip's end steps off instead of sliding. Outside the
+//   contacts, a toe base moving faster than max_speed_mps is at least swing_clearance_m high. A
+//   foot that moves along the floor would scrape it: the toe base clears it whenever the foot
+//   moves, as the training corpus has it (generator/src/corpus/locomotion.cpp lifts the toe before
+//   it moves forward).
+// - anchor_double_support: while both feet are in contact (after the landing below, before the
+//   holds) the body cannot travel: where the pelvis and both toe bases step the same way and
+//   neither toe moves faster than 1 cm per frame (a swing), every joint of that frame and all
+//   later ones moves back by the step the three share (per axis, the smallest of the three).
+//   A decoded person drifting on gliding feet stays where it stands; a walk (a foot swings), a
+//   pelvis over still feet, or feet sliding one way under a pelvis going the other are left to
+//   the holds.
 // - max_flight_s > 0: first, a person none of whose joints comes down to rest_toe_height_m
 //   within max_flight_s is brought down: drop[t] = the lowest joint's height above the rest
 //   height, lowest over the frames within max_flight_s / 2 of t, averaged over the same
@@ -76,6 +87,7 @@ struct FootLockOptions {
   double swing_clearance_m = 0.0;      // > 0: a moving foot's toe base is at least this high
   double max_flight_s = 0.0;           // > 0: longer spells with no joint near the floor are landed
   bool use_labels = true;              // false: the toe's height and speed alone find the contacts
+  bool anchor_double_support = false;  // a body gliding on both planted feet is held back
 };
 
 // contact[foot][t] for the left (0) and right (1) foot, t = 0 .. T-1.
