@@ -66,6 +66,8 @@ std::vector<Eigen::Vector3d> hold_offsets(const Motion& m, int toe, const Interv
   return d;
 }
 
+// A foot further than this from its goal has not reached it.
+constexpr double kShortfall_m = 0.001;
 // Frames a swing takes to lift the toe base to its clearance (and to set it down).
 constexpr int kLiftFrames = 2;
 // A toe base moving more than this per frame (0.3 m/s) swings; a slower one shuffles.
@@ -221,9 +223,17 @@ Eigen::Vector3d reachable_shift(const Motion& m, int64_t t, const Leg& leg,
   return slid + largest_part(slid, vertical) * vertical;
 }
 
+// The horizontal direction the body faces at frame t (W's X, Y; from the hips: left x up).
+Eigen::Vector3d body_forward(const Motion& m, int64_t t) {
+  Eigen::Vector3d left = m.joint_d(t, kLeftHip) - m.joint_d(t, kRightHip);
+  left.z() = 0.0;
+  const Eigen::Vector3d forward = left.cross(Eigen::Vector3d::UnitZ());
+  return forward.norm() > 1e-9 ? forward.normalized() : Eigen::Vector3d::UnitX();
+}
+
 // Moves the foot by (the reachable part of) d and puts the knee back between the hip and the
 // moved ankle (two-bone IK, bone lengths of this frame kept, bending in the plane of the
-// original knee).
+// original knee off the decoded leg's line).
 void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
   const Eigen::Vector3d p_hip = m.joint_d(t, leg.hip), p_knee = m.joint_d(t, leg.knee);
   const Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle), p_toe = m.joint_d(t, leg.toe);
@@ -235,8 +245,13 @@ void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
   const Eigen::Vector3d hip_to_goal = ankle_goal - p_hip;
   const double reach = hip_to_goal.norm();
   const Eigen::Vector3d axis = hip_to_goal / reach;
-  Eigen::Vector3d bend = (p_knee - p_hip) - (p_knee - p_hip).dot(axis) * axis;
-  if (bend.norm() < 1e-9) bend = Eigen::Vector3d::UnitX() - axis.x() * axis;  // straight leg
+  // the knee bends the way it did off the decoded leg's line: off the moved leg's line it could
+  // fold backwards when the ankle moves past it (a swing re-timed ahead)
+  const Eigen::Vector3d decoded_axis = (p_ankle - p_hip).normalized();
+  Eigen::Vector3d bend = (p_knee - p_hip) - (p_knee - p_hip).dot(decoded_axis) * decoded_axis;
+  if (bend.norm() < 1e-6) bend = body_forward(m, t);  // a straight leg: forward
+  bend -= bend.dot(axis) * axis;
+  if (bend.norm() < 1e-9) bend = Eigen::Vector3d::UnitX() - axis.x() * axis;
   bend.normalize();
   // law of cosines: the knee's distance along the axis, and off it
   const double along = (thigh * thigh - shin * shin + reach * reach) / (2.0 * reach);
@@ -245,6 +260,15 @@ void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
   m.joint(t, leg.knee) = knee_new.cast<float>();
   m.joint(t, leg.ankle) = ankle_goal.cast<float>();
   m.joint(t, leg.toe) = (p_toe + shift).cast<float>();
+}
+
+// Whether the leg, stretched straight, leaves the foot short of its horizontal goal at frame t:
+// a swinging foot that cannot reach the next spot yet is still in the air, so it stays at the
+// swing clearance instead of coming down (and sliding along the floor to the spot).
+bool falls_short(const Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
+  const double limb = (m.joint_d(t, leg.knee) - m.joint_d(t, leg.hip)).norm() +
+                      (m.joint_d(t, leg.ankle) - m.joint_d(t, leg.knee)).norm();
+  return (reachable_shift(m, t, leg, d, limb - 1e-6) - d).head<2>().norm() > kShortfall_m;
 }
 
 // The label (every frame without use_labels) where the toe base is also low and slow at frame t
@@ -495,9 +519,13 @@ void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOption
       }
       path.clear_moving(held);
     }
-    const std::vector<Eigen::Vector3d>& d = path.offsets();
-    for (int64_t t = 0; t < T; ++t)
-      if (d[t].squaredNorm() > 0.0) move_foot(motion, t, leg, d[t]);
+    std::vector<Eigen::Vector3d> d = path.offsets();
+    for (int64_t t = 0; t < T; ++t) {
+      if (d[t].squaredNorm() == 0.0) continue;
+      if (options.swing_clearance_m > 0 && !held[t] && falls_short(motion, t, leg, d[t]))
+        d[t].z() = std::max(d[t].z(), options.swing_clearance_m - motion.joint(t, leg.toe).z());
+      move_foot(motion, t, leg, d[t]);
+    }
   }
 }
 

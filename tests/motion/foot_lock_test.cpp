@@ -422,6 +422,77 @@ TEST(FootLockTest, ABodyMovingOverItsFeetIsNotHeldBack) {
   }
 }
 
+// A crouched left leg (the knee 0.2 m ahead over the ankle) whose foot is held 0.37 m ahead of
+// where it was decoded in frames 5..9, past the line from the hip through the knee (frames 0..4
+// decode foot and knee 0.37 m further still): the knee bends forward, as it did off the decoded
+// leg's line, not backwards as it would off the moved line alone.
+TEST(FootLockTest, TheKneeBendsForwardWhenTheFootMovesPastIt) {
+  std::array<Vector3d, kNumJoints> pose = bent_knee_pose();
+  pose[kLeftHip] = {0, 0.09, 0.63};
+  pose[kLeftKnee] = {0.2, 0.09, 0.33};
+  pose[kLeftAnkle] = {0, 0.09, 0.08};
+  pose[kLeftFoot] = {0.12, 0.09, 0.0};
+  Motion before(10, kFps);
+  for (int64_t t = 0; t < 10; ++t)
+    for (int j = 0; j < kNumJoints; ++j) {
+      const bool foot = j == kLeftAnkle || j == kLeftFoot;
+      const double ahead = t >= 5 ? 0.0 : foot ? 0.74 : j == kLeftKnee ? 0.37 : 0.0;
+      before.joint(t, j) = (pose[j] + Vector3d(ahead, 0, 0)).cast<float>();
+    }
+  FootLockOptions o;
+  o.max_speed_mps = 30.0;  // the decoded foot jumps between frames 4 and 5
+  Motion after = before;
+  lock_feet(after, contacts(10, {{0, 9}}), o);
+  for (int64_t t = 0; t < 10; ++t) {
+    const Vector3d hip = after.joint_d(t, kLeftHip), ankle = after.joint_d(t, kLeftAnkle);
+    const Vector3d axis = (ankle - hip).normalized(), knee = after.joint_d(t, kLeftKnee) - hip;
+    EXPECT_NEAR(ankle.x(), 0.37, 1e-6) << t;
+    EXPECT_GT((knee - knee.dot(axis) * axis).x(), 0.05) << t;
+  }
+  expect_leg_lengths_kept(before, after);
+}
+
+// The knee of a leg with 0.4 m thigh and shin from `hip` to `ankle`, bending forward (+X).
+Vector3d knee_between(const Vector3d& hip, const Vector3d& ankle) {
+  const double bone = 0.4, reach = (ankle - hip).norm();
+  const Vector3d axis = (ankle - hip) / reach;
+  const Vector3d bend = (Vector3d::UnitX() - axis.x() * axis).normalized();
+  return hip + 0.5 * reach * axis + std::sqrt(bone * bone - 0.25 * reach * reach) * bend;
+}
+
+// A swing whose next spot the leg cannot reach yet in the frame before landing (the body
+// catches up only at frame 10, as a runner's does at touch-down; the spot is 0.345 m ahead of
+// the hip, 1.2 cm beyond a straight leg at that frame's half-lifted height): that frame stays
+// at the swing clearance, where the leg reaches the spot, instead of coming down short of it
+// and sliding to it along the floor.
+TEST(FootLockTest, ASwingShortOfItsSpotStaysClear) {
+  Motion before(15, kFps);
+  for (int64_t t = 0; t < 15; ++t) {
+    const double body_x = t >= 10 ? 0.2 : 0.0;  // the body jumps ahead at frame 10
+    for (int j = 0; j < kNumJoints; ++j) before.joint(t, j) = Eigen::Vector3f(body_x, 0, 1.2f);
+    const double u = std::clamp((t - 4) / 6.0, 0.0, 1.0);  // the foot skims forward 5..9
+    const Vector3d hip(body_x, 0.09, 0.85), ankle(t >= 10 ? 0.345 : 0.2 * u, 0.09, 0.08);
+    before.joint(t, kPelvis) = Eigen::Vector3f(body_x, 0, 0.9f);
+    before.joint(t, kLeftHip) = hip.cast<float>();
+    before.joint(t, kLeftKnee) = knee_between(hip, ankle).cast<float>();
+    before.joint(t, kLeftAnkle) = ankle.cast<float>();
+    before.joint(t, kLeftFoot) = (ankle + Vector3d(0.12, 0, -0.08)).cast<float>();
+    before.joint(t, kRightHip) = Eigen::Vector3f(body_x, -0.09, 0.85f);  // the right leg up
+    before.joint(t, kRightKnee) = Eigen::Vector3f(body_x + 0.3, -0.09, 0.7f);
+    before.joint(t, kRightAnkle) = Eigen::Vector3f(body_x + 0.3, -0.09, 0.3f);
+    before.joint(t, kRightFoot) = Eigen::Vector3f(body_x + 0.42, -0.09, 0.3f);
+  }
+  Motion after = before;
+  lock_feet(after, contacts(15, {{0, 4}, {10, 14}}), clean_up());
+  EXPECT_NEAR(after.joint(10, kLeftFoot).z(), 0.02, 1e-6);
+  EXPECT_GE(after.joint(9, kLeftFoot).z(), 0.065 - 1e-6);  // not set down short of the spot
+  EXPECT_NEAR(after.joint(9, kLeftFoot).x(), after.joint(10, kLeftFoot).x(), 1e-6);
+  MetricsOptions low;
+  low.contact_height_m = 0.05;
+  EXPECT_LT(motion_metrics(after, low).skate_mm, 1e-3);
+  expect_leg_lengths_kept(before, after);
+}
+
 TEST(FootLockTest, BadCleanUpOptionsAreRefused) {
   Motion m = gliding(10, 0.3);
   const auto refused = [&](const FootLockOptions& o) {

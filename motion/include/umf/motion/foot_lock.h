@@ -18,8 +18,9 @@
 //   d[t] = w(t) (target - toe_xy[a or b])         within blend_frames outside, w a smoothstep
 //                                                 falling from 1 at the interval to 0
 //   ankle'[t] = ankle[t] + d[t], toe'[t] = toe[t] + d[t] (heights unchanged)
-//   knee'[t]  = the point at |hip - knee| from the hip and |knee - ankle| from ankle'[t], in the
-//               plane of hip, ankle' and the original knee (the leg bends the same way); when
+//   knee'[t]  = the point at |hip - knee| from the hip and |knee - ankle| from ankle'[t],
+//               bending the way the original knee bent off the original hip-ankle line (off
+//               the moved line a knee the ankle moved past would fold backwards); when
 //               ankle' would be out of the leg's reach only the part of d[t] that keeps it in
 //               reach is applied, the horizontal part first (the foot slides, or hovers, by the
 //               remainder).
@@ -40,7 +41,9 @@
 //     tau(t) = b + (a' - b) smoothstep((t - b - L) / (n + 1 - 2 L))   (clamped to [0, 1])
 //   so the L frames after lift-off keep the first spot and the L before landing the next one;
 //   the toe's height is at least rest + (swing_clearance_m - rest) min(1, k / L) with k the
-//   frames since lift-off (or to landing). Before the first contact and after the last, where
+//   frames since lift-off (or to landing). A swing frame whose spot the straightened leg
+//   cannot reach yet (a runner's last frame before touch-down, the body still behind) stays at
+//   swing_clearance_m: the foot is still in the air. Before the first contact and after the last, where
 //   no swing reaches, a toe base that moves low and faster than 1 cm per frame (0.3 m/s) lifts
 //   off the same way (the first frame on the spot) up to the last such frame: a decoded foot
 //   the leg could not hold to the clip's end steps off instead of sliding. Outside the
