@@ -127,8 +127,8 @@ class FootPath {
   // The frames between the clip's edge and its first (or last) held interval, where no swing
   // reaches: a foot that swings there while low (the decoded leg could not hold it) lifts off
   // after the interval, or comes down before it, over the swing's L = 2 frames (the first on
-  // the interval's spot, as a swing's). `from` is the
-  // interval's edge frame, `step` -1 (toward the clip's start) or +1 (toward its end).
+  // the interval's spot, as a swing's). `from` is the interval's edge frame, `step` -1 (toward
+  // the clip's start) or +1 (toward its end).
   void edge_swing(int64_t from, int step) {
     const int64_t T = m_.num_frames();
     int64_t moving_until = from;  // the farthest frame from `from` that moves low
@@ -420,24 +420,21 @@ void land_long_flights(Motion& m, const FootLockOptions& o) {
 // while the pelvis goes the other way (a decoded squat's), or a pelvis moving over still feet are
 // left to the holds.
 Eigen::Vector2d shared_step(const Motion& m, int64_t t) {
+  const auto step = [&](int j) {
+    return Eigen::Vector2d((m.joint_d(t, j) - m.joint_d(t - 1, j)).head<2>());
+  };
+  const std::array<Eigen::Vector2d, 3> steps = {step(kPelvis), step(kLeftFoot), step(kRightFoot)};
+  if (steps[1].norm() > kSwingStep_m || steps[2].norm() > kSwingStep_m)
+    return Eigen::Vector2d::Zero();  // a foot swings: the body travels on its steps
   Eigen::Vector2d shared = Eigen::Vector2d::Zero();
   for (int k = 0; k < 2; ++k) {
-    double smallest = 0.0;
-    int sign = 0;
-    bool same = true;
-    for (int j :
-         {static_cast<int>(kPelvis), static_cast<int>(kLeftFoot), static_cast<int>(kRightFoot)}) {
-      const double step = m.joint_d(t, j)[k] - m.joint_d(t - 1, j)[k];
-      const int s = (step > 0.0) - (step < 0.0);
-      if (s == 0 || (sign != 0 && s != sign)) same = false;
-      if (sign == 0 || std::abs(step) < smallest) smallest = std::abs(step);
-      sign = s;
-    }
-    if (same) shared[k] = sign * smallest;
+    const bool forward = steps[0][k] > 0 && steps[1][k] > 0 && steps[2][k] > 0;
+    const bool back = steps[0][k] < 0 && steps[1][k] < 0 && steps[2][k] < 0;
+    if (!forward && !back) continue;
+    const double smallest =
+        std::min({std::abs(steps[0][k]), std::abs(steps[1][k]), std::abs(steps[2][k])});
+    shared[k] = forward ? smallest : -smallest;
   }
-  for (int toe : {kLeftFoot, kRightFoot})
-    if ((m.joint_d(t, toe) - m.joint_d(t - 1, toe)).head<2>().norm() > kSwingStep_m)
-      return Eigen::Vector2d::Zero();  // a foot swings: the body travels on its steps
   return shared;
 }
 
