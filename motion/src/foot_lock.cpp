@@ -223,6 +223,12 @@ Eigen::Vector3d reachable_shift(const Motion& m, int64_t t, const Leg& leg,
   return slid + largest_part(slid, vertical) * vertical;
 }
 
+// Thigh plus shin at frame t (metres).
+double leg_length(const Motion& m, int64_t t, const Leg& leg) {
+  return (m.joint_d(t, leg.knee) - m.joint_d(t, leg.hip)).norm() +
+         (m.joint_d(t, leg.ankle) - m.joint_d(t, leg.knee)).norm();
+}
+
 // The horizontal direction the body faces at frame t (W's X, Y; from the hips: left x up).
 Eigen::Vector3d body_forward(const Motion& m, int64_t t) {
   Eigen::Vector3d left = m.joint_d(t, kLeftHip) - m.joint_d(t, kRightHip);
@@ -266,9 +272,8 @@ void move_foot(Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
 // a swinging foot that cannot reach the next spot yet is still in the air, so it stays at the
 // swing clearance instead of coming down (and sliding along the floor to the spot).
 bool falls_short(const Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
-  const double limb = (m.joint_d(t, leg.knee) - m.joint_d(t, leg.hip)).norm() +
-                      (m.joint_d(t, leg.ankle) - m.joint_d(t, leg.knee)).norm();
-  return (reachable_shift(m, t, leg, d, limb - 1e-6) - d).head<2>().norm() > kShortfall_m;
+  return (reachable_shift(m, t, leg, d, leg_length(m, t, leg) - 1e-6) - d).head<2>().norm() >
+         kShortfall_m;
 }
 
 // The label (every frame without use_labels) where the toe base is also low and slow at frame t
@@ -300,10 +305,8 @@ std::vector<bool> gated_contacts(const Motion& m, const std::vector<bool>& label
 constexpr double kReachFraction = 0.99;
 
 bool reaches(const Motion& m, int64_t t, const Leg& leg, const Eigen::Vector3d& d) {
-  const Eigen::Vector3d p_hip = m.joint_d(t, leg.hip), p_knee = m.joint_d(t, leg.knee);
-  const Eigen::Vector3d p_ankle = m.joint_d(t, leg.ankle);
-  const double limb = (p_knee - p_hip).norm() + (p_ankle - p_knee).norm();
-  const double longest = std::max(kReachFraction * limb, (p_ankle - p_hip).norm() + 1e-9);
+  const double longest = std::max(kReachFraction * leg_length(m, t, leg),
+                                  (m.joint_d(t, leg.ankle) - m.joint_d(t, leg.hip)).norm() + 1e-9);
   return (reachable_shift(m, t, leg, d, longest) - d).head<2>().norm() < 1e-6;
 }
 
@@ -439,16 +442,17 @@ Eigen::Vector2d shared_step(const Motion& m, int64_t t) {
 }
 
 void anchor_double_support(Motion& m, const std::array<std::vector<bool>, 2>& contact) {
-  const Motion decoded = m;  // the steps are the decoded ones (m moves as it goes)
-  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  // the offsets from the decoded steps first, then the shifts (a shifted frame's step is not one)
+  std::vector<Eigen::Vector2d> offset(static_cast<size_t>(m.num_frames()), Eigen::Vector2d::Zero());
   for (int64_t t = 1; t < m.num_frames(); ++t) {
     const bool both = contact[0][t - 1] && contact[0][t] && contact[1][t - 1] && contact[1][t];
-    if (both) offset -= shared_step(decoded, t);
-    for (int j = 0; j < kNumJoints; ++j) {
-      m.joint(t, j).x() += static_cast<float>(offset.x());
-      m.joint(t, j).y() += static_cast<float>(offset.y());
-    }
+    offset[t] = offset[t - 1] - (both ? shared_step(m, t) : Eigen::Vector2d::Zero());
   }
+  for (int64_t t = 1; t < m.num_frames(); ++t)
+    for (int j = 0; j < kNumJoints; ++j) {
+      m.joint(t, j).x() += static_cast<float>(offset[t].x());
+      m.joint(t, j).y() += static_cast<float>(offset[t].y());
+    }
 }
 
 }  // namespace
