@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct TrainFlowOptions {
-  std::string data, config, out, vae, flows, vocab;
+  std::string data, config, out, vae, flows, vocab, init;
   bool resume = false, quiet = false;
   int epochs = 0, threads = 0;
   double max_minutes = 0;
@@ -53,9 +53,11 @@ void print_flow_epoch(const flow::FlowEpochReport& r) {
 
 // One flow stage with a progress bar; true when it finished all its epochs.
 bool run_flow_stage(const flow::FlowTrainOptions& options, bool quiet) {
-  std::printf("training %s of %s on %s into %s%s\n", flow::flow_stage_name(options.stage),
-              flow::flow_config_summary(options.config).c_str(), options.data.c_str(),
-              options.out.c_str(), options.resume ? " (resuming)" : "");
+  std::printf(
+      "training %s of %s on %s into %s%s%s\n", flow::flow_stage_name(options.stage),
+      flow::flow_config_summary(options.config).c_str(), options.data.c_str(), options.out.c_str(),
+      options.resume ? " (resuming)" : "",
+      options.resume || options.init.empty() ? "" : (" from " + options.init.string()).c_str());
   std::fflush(stdout);
   std::optional<ProgressBar> bar;
   flow::FlowTrainCallbacks callbacks;
@@ -93,6 +95,7 @@ flow::FlowTrainOptions flow_options(const TrainFlowOptions& o, flow::FlowStage s
   options.vocab = vocab_path(o.vocab);
   options.prior_flows = o.flows;
   options.resume = o.resume;
+  options.init = o.init;
   options.max_minutes = o.max_minutes;
   // no --config (S-Flow only: P-Flow's defaults to umf-small): the P-Flow run's own
   options.config = o.config.empty() ? flow::load_flow_model(o.flows).config
@@ -236,6 +239,11 @@ void register_flow(Registry& registry) {
   add_train_options(pflow, *p);
   pflow->add_option("--config", p->config, flow_configs)->default_val("umf-small");
   pflow->add_option("--vae", p->vae, "The frozen VAE (model file)")->required()->check(CLI::ExistingFile);
+  pflow
+      ->add_option("--init", p->init,
+                   "Start from this flows file's P-Flow (fine-tuning, e.g. on a fine-tuned VAE's "
+                   "latents; the same network as --config)")
+      ->check(CLI::ExistingFile);
 
   auto s = std::make_shared<TrainFlowOptions>();
   CLI::App* sflow =
@@ -249,6 +257,11 @@ void register_flow(Registry& registry) {
       ->check(CLI::ExistingFile);
   sflow->add_option("--flows", s->flows, "The P-Flow run's flows.safetensors")
       ->required()
+      ->check(CLI::ExistingFile);
+  sflow
+      ->add_option("--init", s->init,
+                   "Start S-Flow and its Context Adapter from this flows file's (fine-tuning; "
+                   "the same network)")
       ->check(CLI::ExistingFile);
 
   auto a = std::make_shared<TrainFlowOptions>();

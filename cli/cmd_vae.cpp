@@ -22,7 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct TrainVaeOptions {
-  std::string data, config = "umf-small", out;
+  std::string data, config = "umf-small", out, init;
   bool resume = false, quiet = false;
   int epochs = 0, threads = 0, eval_sequences = 64;
   double max_minutes = 0;
@@ -48,10 +48,12 @@ int run_train_vae(const TrainVaeOptions& o) {
   options.config = vae::read_vae_config(config_path(o.config));
   if (o.epochs > 0) options.config.train.epochs = o.epochs;
   options.resume = o.resume;
+  if (!o.init.empty()) options.init = vae_model_path(o.init);
   options.max_minutes = o.max_minutes;
   options.eval_sequences = o.eval_sequences;
-  std::printf("training %s on %s into %s%s\n", vae::vae_config_summary(options.config).c_str(),
-              o.data.c_str(), o.out.c_str(), o.resume ? " (resuming)" : "");
+  std::printf("training %s on %s into %s%s%s\n", vae::vae_config_summary(options.config).c_str(),
+              o.data.c_str(), o.out.c_str(), o.resume ? " (resuming)" : "",
+              o.resume || o.init.empty() ? "" : (" from " + options.init.string()).c_str());
   std::fflush(stdout);
   std::optional<ProgressBar> bar;  // one per epoch
   vae::VaeTrainCallbacks callbacks;
@@ -113,6 +115,11 @@ void register_vae(Registry& registry) {
       ->default_val("umf-small");
   vae_cmd->add_option("--out", t->out, "Output folder (model, checkpoint, log)")->required();
   vae_cmd->add_flag("--resume", t->resume, "Continue the run in --out from its checkpoint");
+  vae_cmd
+      ->add_option("--init", t->init,
+                   "Start from this trained VAE (file or model folder): its weights and feature "
+                   "statistics, the config's training settings (fine-tuning)")
+      ->check(CLI::ExistingPath);
   vae_cmd->add_option("--epochs", t->epochs, "Total epochs (default the config's)")
       ->check(CLI::Range(1, 100000));
   vae_cmd

@@ -371,11 +371,9 @@ TEST(GenerateTest, FlowTrainingWithAnEmaSavesTheAverageAndResumesExactly) {
                                        m.dir / "ema_whole" / "checkpoint.safetensors");
 }
 
-// The shared-backbone ablation end to end on a small multi-person corpus: P-Flow trains as
-// always, S-Flow's training then moves the backbone both run on (and has none of its own), and
-// the model generates several people.
-TEST(GenerateTest, SharedBackboneTrainsBothFlowsAndGenerates) {
-  const fs::path dir = test::scratch_dir();
+// A small multi-person corpus in dir, a toy VAE trained on it for an epoch and the toy
+// vocabulary: P-Flow options for two epochs (S-Flow's: two too) on them, no --out yet.
+flow::FlowTrainOptions small_multi_person_setup(const fs::path& dir) {
   corpus::CorpusBuildOptions corpus;
   corpus.out = dir / "corpus";
   corpus.clips = 8;
@@ -398,9 +396,80 @@ TEST(GenerateTest, SharedBackboneTrainsBothFlowsAndGenerates) {
   o.vae = v.out / "vae.safetensors";
   o.vocab = dir / "toy.vocab";
   o.config = toy_flow_config();
-  o.config.shared_backbone = true;
   o.config.train.epochs = 2;
   o.config.train.response_epochs = 2;
+  return o;
+}
+
+std::vector<float> values_of(const nn::ParamStore& store) {
+  return std::vector<float>(store.values(), store.values() + store.buffer_numel());
+}
+
+float largest_difference(const std::vector<float>& a, const std::vector<float>& b) {
+  float d = 0;
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return a.size() == b.size() ? d : INFINITY;
+}
+
+// Both stages fine-tuned from trained flows (init) start from that file's weights: at a vanishing
+// learning rate they end where it was, where fresh runs of another seed do not; a flows file of
+// another network, and an S-Flow start from a file without one, are refused.
+TEST(GenerateTest, FineTunedFlowsStartFromTheFlowsGiven) {
+  const fs::path dir = test::scratch_dir();
+  flow::FlowTrainOptions o = small_multi_person_setup(dir);
+  o.out = dir / "pflow";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  o.stage = flow::FlowStage::kResponse;
+  o.prior_flows = dir / "pflow" / "flows.safetensors";
+  o.out = dir / "sflow";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  const fs::path base_file = dir / "sflow" / "flows.safetensors";
+  const flow::FlowModel base = flow::load_flow_model(base_file);
+
+  o.config.train.lr = 1e-8f;
+  o.config.train.seed = 7;  // a fresh run's weights differ from the base's
+  o.init = base_file;
+  o.stage = flow::FlowStage::kPrior;
+  o.out = dir / "pflow_tuned";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  const flow::FlowModel prior_tuned = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_LT(largest_difference(values_of(prior_tuned.prior.store), values_of(base.prior.store)),
+            1e-4f);
+  o.stage = flow::FlowStage::kResponse;
+  o.prior_flows = dir / "pflow_tuned" / "flows.safetensors";
+  o.out = dir / "sflow_tuned";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  const flow::FlowModel tuned = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_LT(largest_difference(values_of(tuned.response.store), values_of(base.response.store)),
+            1e-4f);
+
+  o.init.clear();
+  o.out = dir / "sflow_fresh";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  const flow::FlowModel fresh = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_GT(largest_difference(values_of(fresh.response.store), values_of(base.response.store)),
+            1e-2f);
+
+  o.init = dir / "pflow" / "flows.safetensors";  // a P-Flow only
+  o.out = dir / "sflow_from_pflow";
+  EXPECT_NE(test::error_of([&] { flow::train_flow(o); }).find("holds no trained S-Flow"),
+            std::string::npos);
+  o.init = base_file;
+  o.stage = flow::FlowStage::kPrior;
+  o.config.prior.width = 64;
+  o.out = dir / "other";
+  EXPECT_NE(test::error_of([&] { flow::train_flow(o); }).find("another network"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "other" / "checkpoint.safetensors"));
+}
+
+// The shared-backbone ablation end to end on a small multi-person corpus: P-Flow trains as
+// always, S-Flow's training then moves the backbone both run on (and has none of its own), and
+// the model generates several people.
+TEST(GenerateTest, SharedBackboneTrainsBothFlowsAndGenerates) {
+  const fs::path dir = test::scratch_dir();
+  flow::FlowTrainOptions o = small_multi_person_setup(dir);
+  o.config.shared_backbone = true;
   o.out = dir / "pflow";
   ASSERT_TRUE(flow::train_flow(o).complete);
   o.stage = flow::FlowStage::kResponse;

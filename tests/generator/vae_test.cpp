@@ -180,10 +180,13 @@ TEST(VaeTest, PerfectReconstructionOfAMovingFootInContactCostsNothing) {
 }
 
 TEST(VaeTest, GradientsMatchFiniteDifferences) {
-  for (const bool adapter : {true, false}) {
+  // (adapter, the position term's SmoothL1 beta): the default, no adapter, a wide quadratic part
+  for (const auto& [adapter, beta] :
+       {std::pair{true, 0.01f}, std::pair{false, 0.01f}, std::pair{true, 0.3f}}) {
     VaeConfig c = tiny_config();
     c.dropout = 0.f;
     c.latent_adapter = adapter;
+    c.loss.position_beta_m = beta;
     if (!adapter) c.latent_dim = c.width;
     c.loss.kl = 0.1f;  // make every term count
     // real-looking statistics so that the geometric terms see metres
@@ -229,6 +232,33 @@ TEST(VaeTest, GradientsMatchFiniteDifferences) {
     }
     EXPECT_GT(checked, 40);
   }
+}
+
+// The position term is the SmoothL1 of loss.position_beta_m: a wrist 0.5 m off in one
+// coordinate costs 0.5 - beta / 2 per coordinate with the default 1 cm, 0.5^2 / (2 beta) with a
+// beta of 1 m (inside the quadratic part).
+TEST(VaeTest, ThePositionTermUsesItsSmoothL1Beta) {
+  const int T = 6;
+  VaeActs a;
+  a.B = 1;
+  a.T = T;
+  a.lengths = {T};
+  VaeConfig c = tiny_config();
+  a.mu.assign(static_cast<size_t>(c.latent_tokens) * c.latent_dim, 0.f);
+  a.logvar = a.mu;
+  std::vector<float> x(static_cast<size_t>(T) * kFeatureDim, 0.f);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < kNumJoints; ++j)
+      x[t * kFeatureDim + kFeaturePosOffset + 3 * j + 1] = 0.1f * j;
+  a.out = x;
+  for (int t = 0; t < T; ++t) a.out[t * kFeatureDim + kFeaturePosOffset + 3 * kRightWrist] += 0.5f;
+  std::vector<float> dout, dmu, dlogvar;
+  const double n_pos = T * 66.0;
+  EXPECT_NEAR(vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar).position,
+              c.loss.position * T * (0.5 - 0.005) / n_pos, 1e-5);
+  c.loss.position_beta_m = 1.f;
+  EXPECT_NEAR(vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar).position,
+              c.loss.position * T * (0.25 / 2) / n_pos, 1e-5);
 }
 
 // Four windows of the real HumanML3D clip (at 30 fps), as one-person clips.
@@ -454,6 +484,67 @@ TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
   o.config.width = 64;
   EXPECT_NE(error_of([&] { train_vae(o); }).find("resume with the same config"),
             std::string::npos);
+}
+
+// Regression: a learning rate at its lower bound (1e-8) was accepted in a config but not read
+// back from the model file it trained, where the float kept is written as 9.99999994e-09.
+TEST(VaeTest, AConfigAtItsBoundsReadsBackFromItsJson) {
+  VaeConfig c = tiny_config();
+  c.train.lr = 1e-8f;
+  c.train.weight_decay = 1.f;
+  EXPECT_EQ(vae_config_from_json(vae_config_json(c), "test"), c);
+  c.train.lr = 0.5e-8f;
+  EXPECT_NE(error_of([&] {
+              vae_config_from_json(vae_config_json(c), "test");
+            }).find("key 'lr': expected a number in [1e-08, 1]"),
+            std::string::npos);
+}
+
+// A run with init starts from that model's weights and statistics: at a vanishing learning rate
+// it ends where the model was, though its own data would give other statistics and its seed other
+// weights; a model of another network is refused before anything is written.
+TEST(VaeTest, FineTuningStartsFromTheModelGiven) {
+  const auto dir = test::scratch_dir();
+  build_small_corpus(dir / "a", 6, 5);
+  build_small_corpus(dir / "b", 6, 6);
+
+  VaeTrainOptions o;
+  o.data = dir / "a" / "corpus";
+  o.config = tiny_config();
+  o.config.train.epochs = 2;
+  o.eval_sequences = 0;
+  o.out = dir / "base";
+  ASSERT_TRUE(train_vae(o).complete);
+  const VaeModel base = load_vae_model(dir / "base" / "vae.safetensors");
+
+  o.data = dir / "b" / "corpus";
+  o.config.train.epochs = 1;
+  o.config.train.lr = 1e-8f;  // at its bound: the model file must read back (above)
+  o.config.train.seed = 9;    // a fresh run's weights would differ from the base's
+  o.init = dir / "base" / "vae.safetensors";
+  o.out = dir / "tuned";
+  ASSERT_TRUE(train_vae(o).complete);
+  const VaeModel tuned = load_vae_model(dir / "tuned" / "vae.safetensors");
+  EXPECT_EQ(tuned.stats, base.stats);
+  EXPECT_EQ(tuned.config.train.seed, 9u);
+  float largest_change = 0;
+  for (int64_t i = 0; i < base.store.buffer_numel(); ++i)
+    largest_change =
+        std::max(largest_change, std::abs(tuned.store.values()[i] - base.store.values()[i]));
+  EXPECT_LT(largest_change, 1e-4f);
+
+  o.init.clear();
+  o.out = dir / "fresh";
+  ASSERT_TRUE(train_vae(o).complete);
+  const VaeModel fresh = load_vae_model(dir / "fresh" / "vae.safetensors");
+  EXPECT_NE(fresh.stats, base.stats);
+
+  o.init = dir / "base" / "vae.safetensors";
+  o.config.width = 64;
+  o.out = dir / "other";
+  EXPECT_NE(error_of([&] { train_vae(o); }).find("not the network of the config given"),
+            std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir / "other" / "checkpoint.safetensors"));
 }
 
 // With train.ema the model file holds the average (the checkpoint's "ema." tensors), the

@@ -2,6 +2,7 @@
 #include "umf/generator/json_reader.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "umf/motion/error.h"
 
@@ -38,10 +39,17 @@ uint64_t JsonReader::unsigned64(const std::string& key) const {
 
 float JsonReader::number(const std::string& key, double lo, double hi) const {
   const json& v = at(key);
-  if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < lo ||
-      v.get<double>() > hi)
-    fail(where_, "key '" + key + "': expected a number in [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "]");
+  // the bounds hold for the float kept, so that a value written back from a float (1e-8 comes
+  // back as 9.99999994e-09) reads again
+  const auto out_of_range = [&] {
+    const float f = v.get<float>();
+    return f < static_cast<float>(lo) || f > static_cast<float>(hi);
+  };
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || out_of_range()) {
+    char range[64];
+    std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
+    fail(where_, "key '" + key + "': expected a number in " + range);
+  }
   return v.get<float>();
 }
 

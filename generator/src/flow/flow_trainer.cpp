@@ -165,12 +165,39 @@ class StageLoss {
   TextPass text_;
 };
 
-// The model a run starts from: new flows (P-Flow), or the P-Flow run's output (S-Flow).
+// The flows file a fine-tuning run starts from, checked against the model it goes into: the
+// same network (sizes, stages, adapter), latent and word sizes; the training settings may differ.
+FlowModel init_model(const FlowTrainOptions& o, const FlowModel& into) {
+  FlowModel from = load_flow_model(o.init);
+  const std::string where = o.init.string();
+  FlowConfig network = from.config;
+  network.train = into.config.train;
+  network.sampling = into.config.sampling;
+  network.name = into.config.name;
+  if (!(network == into.config))
+    fail(where, "holds the flows " + flow_config_summary(from.config) +
+                    ", another network than the config given (" + flow_config_summary(into.config) +
+                    ")");
+  if (from.latent_tokens != into.latent_tokens || from.latent_dim != into.latent_dim ||
+      from.word_dim != into.word_dim)
+    fail(where,
+         "was trained on other latent or word vector sizes than the VAE and vocabulary given");
+  if (o.stage == FlowStage::kResponse && from.trained != "pflow+sflow")
+    fail(where, "holds no trained S-Flow to start from");
+  return from;
+}
+
+// The model a run starts from: new flows (P-Flow), or the P-Flow run's output (S-Flow); with
+// o.init the stage's weights come from that file.
 FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, int word_dim) {
   const std::string vae_id = weights_fingerprint(vae.store);
-  if (o.stage == FlowStage::kPrior)
-    return make_flow_model(o.config, vae.config.latent_tokens, vae.config.latent_dim, word_dim,
-                           vae_id, true);
+  const bool from_init = !o.resume && !o.init.empty();  // a resumed run loads its checkpoint
+  if (o.stage == FlowStage::kPrior) {
+    FlowModel m = make_flow_model(o.config, vae.config.latent_tokens, vae.config.latent_dim,
+                                  word_dim, vae_id, true);
+    if (from_init) m.prior.store.copy_values_from(init_model(o, m).prior.store, "", o.init);
+    return m;
+  }
   if (o.prior_flows.empty()) fail("train sflow", "needs the trained P-Flow (the flows file)");
   FlowModel m = load_flow_model(o.prior_flows, nullptr, true);
   const std::string where = o.prior_flows.string();
@@ -190,10 +217,17 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   // shared backbone that is S-Flow's own tensors ("sflow.*" in P-Flow's store): P-Flow's
   // training gave them no gradient, but its weight decay may have shrunk them
   nn::Rng rng(o.config.train.seed + 1);
-  if (m.config.shared_backbone)
+  if (from_init) {
+    const FlowModel from = init_model(o, m);
+    if (m.config.shared_backbone)
+      m.prior.store.copy_values_from(from.prior.store, "sflow.", o.init);
+    else
+      m.response.store.copy_values_from(from.response.store, "", o.init);
+  } else if (m.config.shared_backbone) {
     m.prior.store.initialise(rng, "sflow.");
-  else
+  } else {
     m.response.store.initialise(rng);
+  }
   return m;
 }
 

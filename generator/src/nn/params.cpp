@@ -115,6 +115,21 @@ void ParamStore::allocate(bool with_grads) {
 
 void ParamStore::initialise(Rng& rng) { initialise(rng, ""); }
 
+void ParamStore::copy_values_from(const ParamStore& from, std::string_view prefix,
+                                  const std::string& where) {
+  assert(allocated_ && from.allocated_);
+  if (from.size() != size())
+    fail(where,
+         "holds " + std::to_string(from.size()) + " tensors, expected " + std::to_string(size()));
+  for (int i = 0; i < size(); ++i) {
+    if (from.name(i) != name(i) || from.shape(i) != shape(i))
+      fail(where, "tensor " + std::to_string(i) + " is '" + from.name(i) + "', expected '" +
+                      name(i) + "' of the same shape");
+    if (!name(i).starts_with(prefix)) continue;
+    std::copy(from.value(i), from.value(i) + numel(i), value(i));
+  }
+}
+
 void ParamStore::initialise(Rng& rng, std::string_view prefix) {
   assert(allocated_);
   for (int i = 0; i < size(); ++i) {

@@ -15,7 +15,8 @@ using nlohmann::json;
 
 VaeLossWeights loss_from_json(const json& j, const std::string& where) {
   const JsonReader r(j, where + ": loss",
-                 {"kl", "position", "trajectory", "velocity", "bone_length", "foot_contact"});
+                     {"kl", "position", "trajectory", "velocity", "bone_length", "foot_contact",
+                      "position_beta_m"});
   VaeLossWeights w;
   w.kl = r.number("kl", 0, 1e6);
   w.position = r.number("position", 0, 1e6);
@@ -23,6 +24,7 @@ VaeLossWeights loss_from_json(const json& j, const std::string& where) {
   w.velocity = r.number("velocity", 0, 1e6);
   w.bone_length = r.number("bone_length", 0, 1e6);
   w.foot_contact = r.number("foot_contact", 0, 1e6);
+  if (r.has("position_beta_m")) w.position_beta_m = r.number("position_beta_m", 1e-4, 10);
   return w;
 }
 
@@ -45,6 +47,13 @@ VaeTrainConfig train_from_json(const json& j, const std::string& where) {
 }
 
 }  // namespace
+
+bool same_vae_network(const VaeConfig& a, const VaeConfig& b) {
+  return a.fps == b.fps && a.max_frames == b.max_frames && a.width == b.width &&
+         a.layers == b.layers && a.heads == b.heads && a.ff == b.ff &&
+         a.latent_tokens == b.latent_tokens && a.latent_dim == b.latent_dim &&
+         a.latent_adapter == b.latent_adapter;
+}
 
 void check_vae_config(const VaeConfig& c, const std::string& where) {
   if (c.width % c.heads != 0)
@@ -102,7 +111,8 @@ json vae_config_json(const VaeConfig& c) {
             {"trajectory", c.loss.trajectory},
             {"velocity", c.loss.velocity},
             {"bone_length", c.loss.bone_length},
-            {"foot_contact", c.loss.foot_contact}}},
+            {"foot_contact", c.loss.foot_contact},
+            {"position_beta_m", c.loss.position_beta_m}}},
           {"train",
            {{"batch", c.train.batch},
             {"lr", c.train.lr},

@@ -21,12 +21,12 @@ size_t at(int b, int T, int t) { return (static_cast<size_t>(b) * T + t) * F; }
 // SmoothL1 with a transition at kGeometricBeta_m: quadratic below a centimetre, linear above, so
 // the pull towards the data does not fade as errors shrink from metres to millimetres (a squared
 // error in metres gives a 1 cm error a gradient 100 times smaller than a 1 m one).
-inline double huber(double e) {
+inline double huber(double e, double beta = kGeometricBeta_m) {
   const double a = std::abs(e);
-  return a < kGeometricBeta_m ? 0.5 * e * e / kGeometricBeta_m : a - 0.5 * kGeometricBeta_m;
+  return a < beta ? 0.5 * e * e / beta : a - 0.5 * beta;
 }
-inline double huber_grad(double e) {
-  return std::abs(e) < kGeometricBeta_m ? e / kGeometricBeta_m : (e > 0 ? 1.0 : -1.0);
+inline double huber_grad(double e, double beta = kGeometricBeta_m) {
+  return std::abs(e) < beta ? e / beta : (e > 0 ? 1.0 : -1.0);
 }
 
 // Joint j's position in metres from a normalised feature row.
@@ -70,8 +70,8 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
       for (int j = 0; j < J; ++j)
         for (int k = 0; k < 3; ++k) {
           const double e = ph[j][k] - pr[j][k];
-          g.position += huber(e);
-          d[3 * j + k] += static_cast<float>(w.position * huber_grad(e) / n_pos);
+          g.position += huber(e, w.position_beta_m);
+          d[3 * j + k] += static_cast<float>(w.position * huber_grad(e, w.position_beta_m) / n_pos);
           if (j != kPelvis) continue;
           g.trajectory += huber(e);
           d[k] += static_cast<float>(w.trajectory * huber_grad(e) / n_traj);

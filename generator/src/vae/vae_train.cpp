@@ -293,10 +293,23 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
   std::optional<SequenceSet> val;
   if (o.eval_sequences > 0) val = load_sequences(o.data, "val", config.fps, false);
 
-  // a resumed run keeps the statistics it was trained with (the same data gives the same ones)
+  // a resumed run keeps the statistics it was trained with (the same data gives the same ones),
+  // a fine-tuned one those of the model it starts from (its latents mean what they meant)
+  std::optional<nn::SafetensorsFile> init;
+  if (!resumed && !o.init.empty()) init = nn::safetensors_read(o.init);
   FeatureStats stats = resumed ? vae_stats_of(resumed->metadata, checkpoint.string())
+                       : init  ? vae_stats_of(init->metadata, o.init.string())
                                : window_feature_stats(train, config);
   VaeModel model = make_vae_model(config, std::move(stats), true);
+  if (init) {
+    const VaeConfig from = vae_config_of(init->metadata, o.init.string());
+    if (!same_vae_network(from, config))
+      fail(o.init.string(), "holds the VAE " + vae_config_summary(from) +
+                                ", which is not the network of the config given (" +
+                                vae_config_summary(config) + ")");
+    nn::load_into(model.store, *init);
+    init.reset();
+  }
   VaeTrainer trainer(model);
   std::optional<nn::Ema> ema;
   if (config.train.ema > 0) ema.emplace(model.store, config.train.ema, /*warmup=*/true);

@@ -46,6 +46,10 @@ struct FlowTrainOptions {
   std::filesystem::path prior_flows;  // S-Flow: the flows file whose (trained) P-Flow is kept
   FlowConfig config;  // a new run's (S-Flow: must be prior_flows' own); resumed runs: must match
   bool resume = false;
+  // a new run starts this stage from the weights of this flows file's stage (fine-tuning, e.g.
+  // on the latents of a fine-tuned VAE; the same network as the config's); empty: the seed's
+  // initialisation. A resumed run ignores it.
+  std::filesystem::path init;
   double max_minutes = 0;  // stop after the epoch in which this much time passed (0: none)
   int val_samples = 256;   // validation samples for the per-epoch loss (0: none)
 };

@@ -126,6 +126,11 @@ class ParamStore {
   // The same for the tensors whose names start with `prefix` only (the others keep their values).
   void initialise(Rng& rng, std::string_view prefix);
 
+  // Copies the values of the tensors whose names start with `prefix` from a store with the same
+  // tensors (names and shapes; a model built from the same config). Throws umf::Error naming
+  // `where` on the first tensor that differs.
+  void copy_values_from(const ParamStore& from, std::string_view prefix, const std::string& where);
+
   // Sets every gradient to zero (one memset over the gradient buffer).
   void zero_grad();
 

@@ -27,6 +27,10 @@ struct VaeLossWeights {
   float velocity = 30.f;      // frame-to-frame joint displacements (InterGen's VEL weight)
   float bone_length = 10.f;   // bone lengths (InterGen's BL)
   float foot_contact = 30.f;  // displacement error of feet the data marks as in contact (FC)
+  // the position term's SmoothL1 turns from quadratic to linear at this error (metres; JSON:
+  // optional, default kGeometricBeta_m = 1 cm): linear errors weigh a limb a metre off as much
+  // as one a centimetre off, a wider quadratic part weighs the rare large errors more
+  float position_beta_m = 0.01f;
   bool operator==(const VaeLossWeights&) const = default;
 };
 
@@ -68,6 +72,10 @@ struct VaeConfig {
 VaeConfig vae_config_from_json(const nlohmann::json& json, const std::string& where);
 nlohmann::json vae_config_json(const VaeConfig& config);
 VaeConfig read_vae_config(const std::filesystem::path& path);
+
+// Whether two configs build the same network (the same weights fit both): the sizes and the
+// frame rate, not the loss weights, the training settings or the dropout rate.
+bool same_vae_network(const VaeConfig& a, const VaeConfig& b);
 
 // Checks sizes and ranges (also run by vae_config_from_json).
 void check_vae_config(const VaeConfig& config, const std::string& where);

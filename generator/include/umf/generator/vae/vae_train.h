@@ -112,6 +112,10 @@ struct VaeTrainOptions {
   std::filesystem::path out;
   VaeConfig config;          // for a new run; a resumed run takes the checkpoint's (must match)
   bool resume = false;
+  // a new run starts from this trained VAE file's weights and feature statistics (fine-tuning;
+  // its network must be the config's; the optimiser and the schedule start afresh); empty: from
+  // the config's initialisation and the data's statistics. A resumed run ignores it.
+  std::filesystem::path init;
   double max_minutes = 0;    // stop after the epoch in which this much time passed (0: none)
   int eval_sequences = 64;   // validation sequences for the per-epoch error (0: none)
 };
