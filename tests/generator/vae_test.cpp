@@ -182,7 +182,7 @@ TEST(VaeTest, PerfectReconstructionOfAMovingFootInContactCostsNothing) {
 TEST(VaeTest, GradientsMatchFiniteDifferences) {
   // (adapter, the position term's SmoothL1 beta): the default, no adapter, a wide quadratic part
   for (const auto& [adapter, beta] :
-       {std::pair{true, 0.01f}, std::pair{false, 0.01f}, std::pair{true, 0.3f}}) {
+       {std::pair{true, 0.01}, std::pair{false, 0.01}, std::pair{true, 0.3}}) {
     VaeConfig c = tiny_config();
     c.dropout = 0.f;
     c.latent_adapter = adapter;
@@ -256,7 +256,7 @@ TEST(VaeTest, ThePositionTermUsesItsSmoothL1Beta) {
   const double n_pos = T * 66.0;
   EXPECT_NEAR(vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar).position,
               c.loss.position * T * (0.5 - 0.005) / n_pos, 1e-5);
-  c.loss.position_beta_m = 1.f;
+  c.loss.position_beta_m = 1.0;
   EXPECT_NEAR(vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar).position,
               c.loss.position * T * (0.25 / 2) / n_pos, 1e-5);
 }

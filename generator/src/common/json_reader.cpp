@@ -37,6 +37,17 @@ uint64_t JsonReader::unsigned64(const std::string& key) const {
   return v.get<uint64_t>();
 }
 
+namespace {
+
+[[noreturn]] void fail_range(const std::string& where, const std::string& key, double lo,
+                             double hi) {
+  char range[64];
+  std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
+  fail(where, "key '" + key + "': expected a number in " + range);
+}
+
+}  // namespace
+
 float JsonReader::number(const std::string& key, double lo, double hi) const {
   const json& v = at(key);
   // the bounds hold for the float kept, so that a value written back from a float (1e-8 comes
@@ -45,12 +56,17 @@ float JsonReader::number(const std::string& key, double lo, double hi) const {
     const float f = v.get<float>();
     return f < static_cast<float>(lo) || f > static_cast<float>(hi);
   };
-  if (!v.is_number() || !std::isfinite(v.get<double>()) || out_of_range()) {
-    char range[64];
-    std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
-    fail(where_, "key '" + key + "': expected a number in " + range);
-  }
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || out_of_range())
+    fail_range(where_, key, lo, hi);
   return v.get<float>();
+}
+
+double JsonReader::real(const std::string& key, double lo, double hi) const {
+  const json& v = at(key);
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < lo ||
+      v.get<double>() > hi)
+    fail_range(where_, key, lo, hi);
+  return v.get<double>();
 }
 
 bool JsonReader::boolean(const std::string& key) const {

@@ -24,7 +24,7 @@ VaeLossWeights loss_from_json(const json& j, const std::string& where) {
   w.velocity = r.number("velocity", 0, 1e6);
   w.bone_length = r.number("bone_length", 0, 1e6);
   w.foot_contact = r.number("foot_contact", 0, 1e6);
-  if (r.has("position_beta_m")) w.position_beta_m = r.number("position_beta_m", 1e-4, 10);
+  if (r.has("position_beta_m")) w.position_beta_m = r.real("position_beta_m", 1e-4, 10);
   return w;
 }
 

@@ -21,6 +21,9 @@ size_t at(int b, int T, int t) { return (static_cast<size_t>(b) * T + t) * F; }
 // SmoothL1 with a transition at kGeometricBeta_m: quadratic below a centimetre, linear above, so
 // the pull towards the data does not fade as errors shrink from metres to millimetres (a squared
 // error in metres gives a 1 cm error a gradient 100 times smaller than a 1 m one).
+static_assert(VaeLossWeights{}.position_beta_m == kGeometricBeta_m,
+              "the position term's default beta is the other geometric terms'");
+
 inline double huber(double e, double beta = kGeometricBeta_m) {
   const double a = std::abs(e);
   return a < beta ? 0.5 * e * e / beta : a - 0.5 * beta;

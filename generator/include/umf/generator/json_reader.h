@@ -22,6 +22,7 @@ class JsonReader {
   int integer(const std::string& key, int lo, int hi) const;
   uint64_t unsigned64(const std::string& key) const;
   float number(const std::string& key, double lo, double hi) const;
+  double real(const std::string& key, double lo, double hi) const;  // kept as a double
   bool boolean(const std::string& key) const;
   std::string text(const std::string& key) const;  // a non-empty string
   const std::string& where() const { return where_; }

@@ -28,9 +28,9 @@ struct VaeLossWeights {
   float bone_length = 10.f;   // bone lengths (InterGen's BL)
   float foot_contact = 30.f;  // displacement error of feet the data marks as in contact (FC)
   // the position term's SmoothL1 turns from quadratic to linear at this error (metres; JSON:
-  // optional, default kGeometricBeta_m = 1 cm): linear errors weigh a limb a metre off as much
-  // as one a centimetre off, a wider quadratic part weighs the rare large errors more
-  float position_beta_m = 0.01f;
+  // optional, default 1 cm, vae_loss.h's kGeometricBeta_m): linear errors weigh a limb a metre
+  // off as much as one a centimetre off, a wider quadratic part weighs the rare large ones more
+  double position_beta_m = 0.01;
   bool operator==(const VaeLossWeights&) const = default;
 };
 
