@@ -129,13 +129,20 @@ TEST(FlowModelTest, EveryBundledConfigReads) {
   EXPECT_EQ(flow_config_from_json(flow_config_json(no_adapter), "f.json"), no_adapter);
 }
 
-// The bundled model folder is what models/configs describes, and its flows belong to its VAE.
+// The bundled model folder holds the networks models/configs describes, trained with the last
+// step of its recipe (runs/umf-small-pose: the fine-tuning configs), and its flows belong to its
+// VAE.
 TEST(FlowModelTest, BundledModelMatchesItsConfigs) {
-  const auto models = std::filesystem::path(UMF_SOURCE_DIR) / "models";
+  const auto source = std::filesystem::path(UMF_SOURCE_DIR);
+  const auto models = source / "models", recipe = source / "runs" / "umf-small-pose";
   const vae::VaeModel v = vae::load_vae_model(models / "umf-small/vae.safetensors");
-  EXPECT_EQ(v.config, vae::read_vae_config(models / "configs/umf-small.json"));
+  EXPECT_TRUE(
+      vae::same_vae_network(v.config, vae::read_vae_config(models / "configs/umf-small.json")));
+  EXPECT_EQ(v.config, vae::read_vae_config(recipe / "vae-finetune-3.json"));
   const FlowModel f = load_flow_model(models / "umf-small/flows.safetensors");
-  EXPECT_EQ(f.config, read_flow_config(models / "configs/flows/umf-small.json"));
+  EXPECT_TRUE(
+      same_flow_network(f.config, read_flow_config(models / "configs/flows/umf-small.json")));
+  EXPECT_EQ(f.config, read_flow_config(recipe / "flows-finetune.json"));
   EXPECT_EQ(f.trained, "pflow+sflow");
   EXPECT_EQ(f.vae_fingerprint, weights_fingerprint(v.store));
 }

@@ -142,6 +142,14 @@ FlowConfig read_flow_config(const std::filesystem::path& path) {
   return flow_config_from_json(j, path.string());
 }
 
+bool same_flow_network(const FlowConfig& a, const FlowConfig& b) {
+  FlowConfig network = a;
+  network.name = b.name;
+  network.train = b.train;
+  network.sampling = b.sampling;
+  return network == b;
+}
+
 std::string flow_config_summary(const FlowConfig& c) {
   const auto net = [](const TransformerConfig& t) {
     return "width " + std::to_string(t.width) + ", " + std::to_string(t.layers) + " layers";

@@ -170,11 +170,7 @@ class StageLoss {
 FlowModel init_model(const FlowTrainOptions& o, const FlowModel& into) {
   FlowModel from = load_flow_model(o.init);
   const std::string where = o.init.string();
-  FlowConfig network = from.config;
-  network.train = into.config.train;
-  network.sampling = into.config.sampling;
-  network.name = into.config.name;
-  if (!(network == into.config))
+  if (!same_flow_network(from.config, into.config))
     fail(where, "holds the flows " + flow_config_summary(from.config) +
                     ", another network than the config given (" + flow_config_summary(into.config) +
                     ")");

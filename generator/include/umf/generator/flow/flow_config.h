@@ -78,4 +78,8 @@ nlohmann::json flow_config_json(const FlowConfig& config);
 FlowConfig read_flow_config(const std::filesystem::path& path);
 std::string flow_config_summary(const FlowConfig& config);
 
+// Whether two configs build the same networks (the same weights fit both): everything but the
+// name, the training settings and the sampling defaults.
+bool same_flow_network(const FlowConfig& a, const FlowConfig& b);
+
 }  // namespace umf::flow
