@@ -401,6 +401,18 @@ flow::FlowTrainOptions small_multi_person_setup(const fs::path& dir) {
   return o;
 }
 
+// P-Flow into dir/pflow, then S-Flow on it into dir/sflow (o is left at S-Flow's options);
+// true when both finished.
+bool train_both_flows(flow::FlowTrainOptions& o, const fs::path& dir) {
+  o.stage = flow::FlowStage::kPrior;
+  o.out = dir / "pflow";
+  if (!flow::train_flow(o).complete) return false;
+  o.stage = flow::FlowStage::kResponse;
+  o.prior_flows = dir / "pflow" / "flows.safetensors";
+  o.out = dir / "sflow";
+  return flow::train_flow(o).complete;
+}
+
 std::vector<float> values_of(const nn::ParamStore& store) {
   return std::vector<float>(store.values(), store.values() + store.buffer_numel());
 }
@@ -417,12 +429,7 @@ float largest_difference(const std::vector<float>& a, const std::vector<float>& 
 TEST(GenerateTest, FineTunedFlowsStartFromTheFlowsGiven) {
   const fs::path dir = test::scratch_dir();
   flow::FlowTrainOptions o = small_multi_person_setup(dir);
-  o.out = dir / "pflow";
-  ASSERT_TRUE(flow::train_flow(o).complete);
-  o.stage = flow::FlowStage::kResponse;
-  o.prior_flows = dir / "pflow" / "flows.safetensors";
-  o.out = dir / "sflow";
-  ASSERT_TRUE(flow::train_flow(o).complete);
+  ASSERT_TRUE(train_both_flows(o, dir));
   const fs::path base_file = dir / "sflow" / "flows.safetensors";
   const flow::FlowModel base = flow::load_flow_model(base_file);
 
@@ -470,12 +477,7 @@ TEST(GenerateTest, SharedBackboneTrainsBothFlowsAndGenerates) {
   const fs::path dir = test::scratch_dir();
   flow::FlowTrainOptions o = small_multi_person_setup(dir);
   o.config.shared_backbone = true;
-  o.out = dir / "pflow";
-  ASSERT_TRUE(flow::train_flow(o).complete);
-  o.stage = flow::FlowStage::kResponse;
-  o.prior_flows = dir / "pflow" / "flows.safetensors";
-  o.out = dir / "sflow";
-  ASSERT_TRUE(flow::train_flow(o).complete);
+  ASSERT_TRUE(train_both_flows(o, dir));
 
   const flow::FlowModel before = flow::load_flow_model(o.prior_flows);
   const flow::FlowModel after = flow::load_flow_model(o.out / "flows.safetensors");
