@@ -180,13 +180,15 @@ TEST(VaeTest, PerfectReconstructionOfAMovingFootInContactCostsNothing) {
 }
 
 TEST(VaeTest, GradientsMatchFiniteDifferences) {
-  // (adapter, the position term's SmoothL1 beta): the default, no adapter, a wide quadratic part
+  // (adapter, the position and velocity terms' SmoothL1 beta): the default, no adapter, wide
+  // quadratic parts
   for (const auto& [adapter, beta] :
        {std::pair{true, 0.01}, std::pair{false, 0.01}, std::pair{true, 0.3}}) {
     VaeConfig c = tiny_config();
     c.dropout = 0.f;
     c.latent_adapter = adapter;
     c.loss.position_beta_m = beta;
+    c.loss.velocity_beta_m = beta;
     if (!adapter) c.latent_dim = c.width;
     c.loss.kl = 0.1f;  // make every term count
     // real-looking statistics so that the geometric terms see metres
@@ -236,8 +238,8 @@ TEST(VaeTest, GradientsMatchFiniteDifferences) {
 
 // The position term is the SmoothL1 of loss.position_beta_m: a wrist 0.5 m off in one
 // coordinate costs 0.5 - beta / 2 per coordinate with the default 1 cm, 0.5^2 / (2 beta) with a
-// beta of 1 m (inside the quadratic part).
-TEST(VaeTest, ThePositionTermUsesItsSmoothL1Beta) {
+// beta of 1 m (inside the quadratic part); the velocity term likewise with velocity_beta_m.
+TEST(VaeTest, ThePositionAndVelocityTermsUseTheirSmoothL1Betas) {
   const int T = 6;
   VaeActs a;
   a.B = 1;
@@ -259,6 +261,18 @@ TEST(VaeTest, ThePositionTermUsesItsSmoothL1Beta) {
   c.loss.position_beta_m = 1.0;
   EXPECT_NEAR(vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar).position,
               c.loss.position * T * (0.25 / 2) / n_pos, 1e-5);
+
+  // the velocity term the same way: the wrist 0.5 m off in every other frame moves 0.5 m a frame
+  // off T - 1 times
+  a.out = x;
+  for (int t = 0; t < T; t += 2)
+    a.out[t * kFeatureDim + kFeaturePosOffset + 3 * kRightWrist] += 0.5f;
+  const double n_vel = (T - 1) * 66.0;
+  EXPECT_NEAR(vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar).velocity,
+              c.loss.velocity * (T - 1) * (0.5 - 0.005) / n_vel, 1e-5);
+  c.loss.velocity_beta_m = 1.0;
+  EXPECT_NEAR(vae_loss(a, x.data(), unit_stats(), c, dout, dmu, dlogvar).velocity,
+              c.loss.velocity * (T - 1) * (0.25 / 2) / n_vel, 1e-5);
 }
 
 // Four windows of the real HumanML3D clip (at 30 fps), as one-person clips.

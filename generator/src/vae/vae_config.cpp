@@ -16,7 +16,7 @@ using nlohmann::json;
 VaeLossWeights loss_from_json(const json& j, const std::string& where) {
   const JsonReader r(j, where + ": loss",
                      {"kl", "position", "trajectory", "velocity", "bone_length", "foot_contact",
-                      "position_beta_m"});
+                      "position_beta_m", "velocity_beta_m"});
   VaeLossWeights w;
   w.kl = r.number("kl", 0, 1e6);
   w.position = r.number("position", 0, 1e6);
@@ -25,6 +25,7 @@ VaeLossWeights loss_from_json(const json& j, const std::string& where) {
   w.bone_length = r.number("bone_length", 0, 1e6);
   w.foot_contact = r.number("foot_contact", 0, 1e6);
   if (r.has("position_beta_m")) w.position_beta_m = r.real("position_beta_m", 1e-4, 10);
+  if (r.has("velocity_beta_m")) w.velocity_beta_m = r.real("velocity_beta_m", 1e-4, 10);
   return w;
 }
 
@@ -112,7 +113,8 @@ json vae_config_json(const VaeConfig& c) {
             {"velocity", c.loss.velocity},
             {"bone_length", c.loss.bone_length},
             {"foot_contact", c.loss.foot_contact},
-            {"position_beta_m", c.loss.position_beta_m}}},
+            {"position_beta_m", c.loss.position_beta_m},
+            {"velocity_beta_m", c.loss.velocity_beta_m}}},
           {"train",
            {{"batch", c.train.batch},
             {"lr", c.train.lr},

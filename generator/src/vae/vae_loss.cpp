@@ -21,8 +21,9 @@ size_t at(int b, int T, int t) { return (static_cast<size_t>(b) * T + t) * F; }
 // SmoothL1 with a transition at kGeometricBeta_m: quadratic below a centimetre, linear above, so
 // the pull towards the data does not fade as errors shrink from metres to millimetres (a squared
 // error in metres gives a 1 cm error a gradient 100 times smaller than a 1 m one).
-static_assert(VaeLossWeights{}.position_beta_m == kGeometricBeta_m,
-              "the position term's default beta is the other geometric terms'");
+static_assert(VaeLossWeights{}.position_beta_m == kGeometricBeta_m &&
+                  VaeLossWeights{}.velocity_beta_m == kGeometricBeta_m,
+              "the position and velocity terms' default betas are the other geometric terms'");
 
 inline double huber(double e, double beta = kGeometricBeta_m) {
   const double a = std::abs(e);
@@ -110,8 +111,9 @@ GeometricTerms geometric_terms(const VaeActs& a, const float* x, const FeatureSt
         position_of(ref1, j, s, qr);
         for (int k = 0; k < 3; ++k) {
           const double e = (qh[k] - ph[j][k]) - (qr[k] - pr[j][k]);
-          g.velocity += huber(e);
-          const float gk = static_cast<float>(w.velocity * huber_grad(e) / n_vel);
+          g.velocity += huber(e, w.velocity_beta_m);
+          const float gk =
+              static_cast<float>(w.velocity * huber_grad(e, w.velocity_beta_m) / n_vel);
           d1[3 * j + k] += gk;
           d[3 * j + k] -= gk;
         }

@@ -31,6 +31,9 @@ struct VaeLossWeights {
   // optional, default 1 cm, vae_loss.h's kGeometricBeta_m): linear errors weigh a limb a metre
   // off as much as one a centimetre off, a wider quadratic part weighs the rare large ones more
   double position_beta_m = 0.01;
+  // the same for the velocity term's per-frame displacement errors (metres; JSON: optional,
+  // default 1 cm)
+  double velocity_beta_m = 0.01;
   bool operator==(const VaeLossWeights&) const = default;
 };
 
