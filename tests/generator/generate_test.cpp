@@ -310,6 +310,11 @@ TEST(GenerateTest, ShortClipsAreHeldAtTheirLastFrameWhenAsked) {
 }
 
 // P-Flow training on the toy model's corpus and VAE, for `epochs`.
+// Every weight of a store, in order.
+std::vector<float> values_of(const nn::ParamStore& store) {
+  return std::vector<float>(store.values(), store.values() + store.buffer_numel());
+}
+
 flow::FlowTrainOptions toy_prior_options(const ToyModel& m, int epochs) {
   flow::FlowTrainOptions o;
   o.stage = flow::FlowStage::kPrior;
@@ -341,10 +346,7 @@ TEST(GenerateTest, ResumedFlowTrainingEqualsAnUninterruptedRun) {
   train_whole_and_in_chunks(o, m.dir / "whole", m.dir / "chunks");
   const flow::FlowModel whole = flow::load_flow_model(m.dir / "whole" / "flows.safetensors");
   const flow::FlowModel chunks = flow::load_flow_model(m.dir / "chunks" / "flows.safetensors");
-  EXPECT_EQ(std::vector<float>(whole.prior.store.values(),
-                               whole.prior.store.values() + whole.prior.store.buffer_numel()),
-            std::vector<float>(chunks.prior.store.values(),
-                               chunks.prior.store.values() + chunks.prior.store.buffer_numel()));
+  EXPECT_EQ(values_of(whole.prior.store), values_of(chunks.prior.store));
   // the same run again without --resume is refused: it would overwrite the checkpoint
   o.out = m.dir / "chunks";
   EXPECT_THROW(flow::train_flow(o), Error);
@@ -358,14 +360,11 @@ TEST(GenerateTest, FlowTrainingWithAnEmaSavesTheAverageAndResumesExactly) {
   o.config.train.ema = 0.9f;
   train_whole_and_in_chunks(o, m.dir / "ema_whole", m.dir / "ema_chunks");
 
-  const auto weights = [](const flow::FlowModel& f) {
-    return std::vector<float>(f.prior.store.values(),
-                              f.prior.store.values() + f.prior.store.buffer_numel());
-  };
   const flow::FlowModel whole = flow::load_flow_model(m.dir / "ema_whole" / "flows.safetensors");
   EXPECT_EQ(whole.config.train.ema, 0.9f);
-  EXPECT_EQ(weights(whole),
-            weights(flow::load_flow_model(m.dir / "ema_chunks" / "flows.safetensors")));
+  EXPECT_EQ(
+      values_of(whole.prior.store),
+      values_of(flow::load_flow_model(m.dir / "ema_chunks" / "flows.safetensors").prior.store));
   // the checkpoint's own weights are the last step's, its "ema." tensors the file's
   test::expect_model_holds_the_average(whole.prior.store,
                                        m.dir / "ema_whole" / "checkpoint.safetensors");
@@ -411,10 +410,6 @@ bool train_both_flows(flow::FlowTrainOptions& o, const fs::path& dir) {
   o.prior_flows = dir / "pflow" / "flows.safetensors";
   o.out = dir / "sflow";
   return flow::train_flow(o).complete;
-}
-
-std::vector<float> values_of(const nn::ParamStore& store) {
-  return std::vector<float>(store.values(), store.values() + store.buffer_numel());
 }
 
 float largest_difference(const std::vector<float>& a, const std::vector<float>& b) {
