@@ -48,6 +48,7 @@ gen::GenerateOptions paper_budget(int people) {
   o.budget.response_steps = 10;
   o.budget.solver = flow::Solver::kEuler;
   o.budget.cfg = 3.f;
+  o.budget.response_cfg = 3.f;  // guided like P-Flow, as the uniform baseline's every person
   return o;
 }
 

@@ -3,7 +3,8 @@
 report them, from the `umf` binary alone.
 
   bench/model_quality.py [--model DIR] [--corpus out/corpus] [--clips 40] [--seeds 1,2,3]
-                         [--input-limit S] [--stage-ratio R] [--cfg W] [--no-foot-lock]
+                         [--input-limit S] [--stage-ratio R] [--cfg W] [--response-cfg W]
+                         [--no-foot-lock]
 
 1. VAE: `umf vae roundtrip` of every clip of the corpus' test split; the mean joint position
    error pooled over person-frames (each clip's error weighted by persons x frames).
@@ -11,7 +12,10 @@ report them, from the `umf` binary alone.
    same clips as they are; means over persons of penetration, floating, foot skating, jitter.
 3. Generation: the ten prompts of the model README, `umf generate --seed S` for every seed,
    each scored with `umf score`: a row per prompt (first seed) with the pelvis' path length and
-   height range, and means over every person of every seed, with the count of plausible scenes.
+   height range, and means over every person of every seed, with the count of plausible scenes;
+   for the prompts of several people, each seed's closest approach of two people (pelvis to
+   pelvis) and of a hand to another person's torso (pelvis, spines, neck), the contact an
+   embrace or a handshake needs.
 
 The last line of stdout is the figures as one JSON object. Needs python3 and numpy (installed
 by scripts/setup). Work files go to a temporary folder, removed at the end.
@@ -40,6 +44,8 @@ PROMPTS = [
 ]
 SCORES = ["penetration_mm", "float_mm", "skate_mm", "jitter"]
 PELVIS = 0
+HANDS = [20, 21]
+TORSO = [0, 3, 6, 9, 12]  # pelvis, the three spine joints, neck
 
 
 def fail(what, problem):
@@ -89,28 +95,59 @@ def pelvis_figures(scene):
     return path_m, float(p_W[:, :, 2].min()), float(p_W[:, :, 2].max())
 
 
+def closest_approach(scene):
+    """(pelvis to pelvis, hand to another's torso): the least distances in metres over every
+    pair of people and every frame; None for one person."""
+    p_W = np.load(scene)["joints"]  # (N, T, 22, 3)
+    if p_W.shape[0] < 2:
+        return None
+    pelvis = hand = np.inf
+    for a in range(p_W.shape[0]):
+        for b in range(p_W.shape[0]):
+            if a == b:
+                continue
+            if a < b:
+                d = np.linalg.norm(p_W[a, :, PELVIS, :2] - p_W[b, :, PELVIS, :2], axis=1)
+                pelvis = min(pelvis, float(d.min()))
+            hands, torso = p_W[a][:, HANDS, None, :], p_W[b][:, None, TORSO, :]
+            hand = min(hand, float(np.linalg.norm(hands - torso, axis=3).min()))
+    return pelvis, hand
+
+
 def generation_figures(a, seeds, work, figures):
     print("generation (umf generate; the row: seed %d):" % seeds[0])
-    print("| prompt | N | pelvis path (m) | pelvis height (m) | penetration mm | float mm | skate mm | verdict |")
-    print("|---|---|---|---|---|---|---|---|")
-    reports, plausible = [], 0
+    print("| prompt | N | pelvis path (m) | pelvis height (m) | penetration mm | float mm | skate mm | "
+          "verdict | closest pelvis (m), each seed | closest hand-torso (m), each seed |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    reports, plausible, approaches = [], 0, {}
     for i, (prompt, people) in enumerate(PROMPTS):
+        row, closest = "", []
         for seed in seeds:
             scene = f"{work}/p{i}_s{seed}.npz"
             run([a.umf, "generate", "--text", prompt, "--people", str(people), "--seed",
                  str(seed), "--out", scene] + (["--model", a.model] if a.model else []) +
                 (["--stage-ratio", str(a.stage_ratio)] if a.stage_ratio is not None else []) +
                 (["--cfg", str(a.cfg)] if a.cfg is not None else []) +
+                (["--response-cfg", str(a.response_cfg)] if a.response_cfg is not None else []) +
                 (["--no-foot-lock"] if a.no_foot_lock else []))
             r = score(a.umf, scene, f"{work}/p{i}_s{seed}.json")
             reports.append(r)
             plausible += r["verdict"] == "plausible"
+            if people > 1:
+                closest.append(closest_approach(scene))
             if seed == seeds[0]:
                 path_m, low, high = pelvis_figures(scene)
                 s = mean_scores([r])
-                print(f"| {prompt} | {people} | {path_m:.2f} | {low:.2f}..{high:.2f} | "
-                      f"{s['penetration_mm']:.1f} | {s['float_mm']:.1f} | "
-                      f"{s['skate_mm']:.1f} | {r['verdict']} |")
+                row = (f"| {prompt} | {people} | {path_m:.2f} | {low:.2f}..{high:.2f} | "
+                       f"{s['penetration_mm']:.1f} | {s['float_mm']:.1f} | "
+                       f"{s['skate_mm']:.1f} | {r['verdict']} |")
+        if closest:
+            approaches[prompt] = [{"pelvis_m": c[0], "hand_torso_m": c[1]} for c in closest]
+            row += (" " + " / ".join(f"{c[0]:.2f}" for c in closest) + " | " +
+                    " / ".join(f"{c[1]:.2f}" for c in closest) + " |")
+        else:
+            row += " - | - |"
+        print(row)
     gen = mean_scores(reports)
     print(f"over {len(reports)} scenes (seeds {a.seeds}), means over persons: " +
           ", ".join(f"{k} {gen[k]:.2f}" for k in SCORES) +
@@ -118,6 +155,7 @@ def generation_figures(a, seeds, work, figures):
     figures["generated"] = gen
     figures["plausible"] = plausible
     figures["scenes"] = len(reports)
+    figures["closest_approach"] = approaches
 
 
 def main():
@@ -134,7 +172,9 @@ def main():
     ap.add_argument("--stage-ratio", type=float, default=None,
                     help="umf generate's --stage-ratio (default its own)")
     ap.add_argument("--cfg", type=float, default=None,
-                    help="umf generate's --cfg (default the model's)")
+                    help="umf generate's --cfg (default its own)")
+    ap.add_argument("--response-cfg", type=float, default=None,
+                    help="umf generate's --response-cfg (default its own)")
     ap.add_argument("--no-foot-lock", action="store_true",
                     help="umf generate --no-foot-lock (the decoded feet, grounded)")
     ap.add_argument("--no-vae", action="store_true", help="skip 1. and 2. (a flows-only check)")

@@ -36,6 +36,7 @@ struct GenerateCliOptions {
   int people = 2, prior_steps = 50, response_steps = 10;
   uint64_t seed = 1;
   double seconds = 0, cfg = 3, stage_ratio = flow::SamplerBudget{}.stage_ratio;
+  double response_cfg = flow::SamplerBudget{}.response_cfg;
   bool no_foot_lock = false, no_ground = false;
 };
 
@@ -190,6 +191,7 @@ int run_generate(const GenerateCliOptions& o) {
   g.budget.response_steps = o.response_steps;
   g.budget.solver = flow::parse_solver(o.solver, "--solver");
   g.budget.cfg = static_cast<float>(o.cfg);
+  g.budget.response_cfg = static_cast<float>(o.response_cfg);
   g.foot_lock = !o.no_foot_lock;
   g.ground = !o.no_ground;
   gen::GenerateStats stats;
@@ -296,7 +298,15 @@ void register_flow(Registry& registry) {
       ->default_val(10)
       ->check(CLI::Range(1, 100000));
   generate->add_option("--solver", g->solver, "euler or rk4")->default_val("euler");
-  generate->add_option("--cfg", g->cfg, "Classifier-free guidance scale w")->default_val(3.0)->check(CLI::Range(0.0, 100.0));
+  generate
+      ->add_option("--cfg", g->cfg, "P-Flow's classifier-free guidance scale w (the first person)")
+      ->default_val(3.0)
+      ->check(CLI::Range(0.0, 100.0));
+  generate
+      ->add_option("--response-cfg", g->response_cfg,
+                   "S-Flow's classifier-free guidance scale (every further person)")
+      ->default_val(flow::SamplerBudget{}.response_cfg)
+      ->check(CLI::Range(0.0, 100.0));
   generate->add_flag("--no-ground", g->no_ground,
                      "Keep each person's decoded height (by default its lowest joint over the "
                      "motion is put 3.5 cm up, where the training clips' toe bases stand)");

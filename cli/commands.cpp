@@ -41,6 +41,7 @@ void register_all(Registry& registry) {
   register_subscribe(registry);
   register_vae(registry);
   register_flow(registry);
+  register_eval(registry);
 }
 
 void register_help(Registry& registry) {

@@ -53,5 +53,6 @@ void register_serve(Registry& registry);
 void register_subscribe(Registry& registry);
 void register_vae(Registry& registry);
 void register_flow(Registry& registry);  // after register_vae (it adds to `train`)
+void register_eval(Registry& registry);
 
 }  // namespace umf::cli

@@ -34,6 +34,7 @@ Scene generate_with(const LoadedModel& m, const gen::GenerateOptions& o, gen::Ge
       {"response_steps", o.budget.response_steps},
       {"solver", flow::solver_name(o.budget.solver)},
       {"cfg", o.budget.cfg},
+      {"response_cfg", o.budget.response_cfg},
       {"ground", o.ground},
       {"foot_lock", o.foot_lock},
       {"vae", vae::vae_config_summary(m.vae.config)},

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "cli_run.h"
 #include "test_paths.h"
@@ -126,7 +127,7 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   // another budget and solver
   r = run_umf("generate --model " + m.model.string() +
                   " --text walks --people 1 --seconds 1 --prior-steps 6 --response-steps 2 "
-                  "--solver rk4 --cfg 1 --stage-ratio 5 --out " +
+                  "--solver rk4 --cfg 1 --response-cfg 2 --stage-ratio 5 --out " +
                   (m.dir / "c.npz").string(),
               m.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -134,6 +135,40 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   EXPECT_EQ(c.num_frames(), 31);
   EXPECT_EQ(c.extra_meta["generate"]["stage_ratio"], 5.0);
   EXPECT_EQ(a.extra_meta["generate"]["stage_ratio"], 4.0);
+  EXPECT_EQ(c.extra_meta["generate"]["cfg"], 1.0);
+  EXPECT_EQ(c.extra_meta["generate"]["response_cfg"], 2.0);
+  EXPECT_EQ(a.extra_meta["generate"]["cfg"], 3.0);
+  EXPECT_EQ(a.extra_meta["generate"]["response_cfg"], 1.0);  // the default
+}
+
+// `umf eval responses`: S-Flow against the corpus' own responders, figures on stdout and as JSON.
+TEST(FlowCliTest, EvalResponsesReportsThePlacementOnKnownData) {
+  const TinyModel& m = tiny_model();
+  const fs::path json = m.dir / "eval" / "responses.json";
+  const std::string eval = "eval responses --data " + (m.dir / "corpus").string() +
+                           " --split train --model " + m.model.string() +
+                           " --response-steps 2 --seeds 1,2";
+  RunResult r = run_umf(eval + " --json " + json.string(), m.dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("closest approach to a person before it: data"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 seed(s), S-Flow 2 euler steps at guidance 1"), std::string::npos)
+      << r.out;
+  std::ifstream in(json);
+  const nlohmann::json f = nlohmann::json::parse(in);
+  EXPECT_GT(f["windows"].get<int>(), 0);
+  EXPECT_EQ(f["responders"].get<int>() % 2, 0);  // every responder once per seed
+  EXPECT_GT(f["closest_data_m"].get<double>(), 0.0);
+  EXPECT_GE(f["overlap_model"].get<double>(), 0.0);
+  EXPECT_LE(f["overlap_model"].get<double>(), 1.0);
+  // bad seeds: one line, nothing written
+  const fs::path bad = m.dir / "eval" / "bad.json";
+  r = run_umf(eval + ",x --json " + bad.string(), m.dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--seeds '1,2,x': expected comma-separated non-negative integers"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(bad));
 }
 
 TEST(FlowCliTest, BadInputIsAOneLineErrorAndWritesNothing) {
@@ -165,6 +200,7 @@ TEST(FlowCliTest, BadInputIsAOneLineErrorAndWritesNothing) {
   EXPECT_FALSE(fs::exists(m.dir / "bad.npz"));
   EXPECT_EQ(run_umf("generate --text hi --people 0" + model + out, m.dir).exit_code, 2);
   EXPECT_EQ(run_umf("generate --text hi --stage-ratio 0.5" + model + out, m.dir).exit_code, 2);
+  EXPECT_EQ(run_umf("generate --text hi --response-cfg -1" + model + out, m.dir).exit_code, 2);
 }
 
 }  // namespace

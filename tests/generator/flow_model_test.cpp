@@ -95,6 +95,17 @@ TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("f.json: train: key 'ema'"),
             std::string::npos);
   j = flow_config_json(c);
+  j.erase("response_start_noise");  // optional: the paper's noise-free reaction start
+  EXPECT_EQ(flow_config_from_json(j, "f.json").response_start_noise, 0.f);
+  j["response_start_noise"] = 0.5;
+  const FlowConfig noisy = flow_config_from_json(j, "f.json");
+  EXPECT_EQ(noisy.response_start_noise, 0.5f);
+  EXPECT_TRUE(same_flow_network(noisy, c));  // the same weights fit: S-Flow's training differs
+  EXPECT_NE(flow_config_summary(noisy).find("reaction start noise 0.5"), std::string::npos);
+  j["response_start_noise"] = -1;
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("response_start_noise"),
+            std::string::npos);
+  j = flow_config_json(c);
   j.erase("shared_backbone");  // optional: two backbones
   EXPECT_FALSE(flow_config_from_json(j, "f.json").shared_backbone);
   j["shared_backbone"] = true;

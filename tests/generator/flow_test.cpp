@@ -77,7 +77,7 @@ TEST(SFlowPathsTest, BothPathsInputsAndTargets) {
   for (auto* v : {&W, &C, &eps})
     for (float& x : *v) x = rng.normal();
   const double t = 0.25;
-  const SFlowExample ex = sflow_example(W, C, eps, P, R, t);
+  const SFlowExample ex = sflow_example(W, C, C, eps, P, R, t);
   ASSERT_EQ(ex.input.size(), size_t(P) * 2 * R);
   const auto [x_r, x_a] = split_channels(ex.input, P, R);
   for (int i = 0; i < P * R; ++i) {
@@ -101,6 +101,25 @@ TEST(SFlowPathsTest, BothPathsInputsAndTargets) {
   for (int i = 0; i < P * R; ++i) {
     EXPECT_NEAR(response[i], W[i], 1e-5);
     EXPECT_NEAR(context[i], C[i], 1e-5);
+  }
+}
+
+// With the start noise (FlowConfig::response_start_noise) the reaction path runs from the start
+// S = C + sigma eps_a given; the context path is as before.
+TEST(SFlowPathsTest, TheReactionPathFromANoisyStart) {
+  const int P = 2, R = 3;
+  nn::Rng rng(4);
+  std::vector<float> W(P * R), C(P * R), S(P * R), eps(P * R);
+  for (auto* v : {&W, &C, &S, &eps})
+    for (float& x : *v) x = rng.normal();
+  const double t = 0.6;
+  const SFlowExample ex = sflow_example(W, C, S, eps, P, R, t);
+  const auto [x_r, x_a] = split_channels(ex.input, P, R);
+  for (int i = 0; i < P * R; ++i) {
+    EXPECT_FLOAT_EQ(x_r[i], t * C[i] + (1 - t) * eps[i]);
+    EXPECT_FLOAT_EQ(x_a[i], t * W[i] + (1 - t) * S[i]);
+    EXPECT_FLOAT_EQ(ex.target_r[i], C[i] - eps[i]);
+    EXPECT_FLOAT_EQ(ex.target_a[i], W[i] - S[i]);
   }
 }
 

@@ -36,11 +36,22 @@ double prior_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dte
                              b.dataset.data(), B, rng, dtext, {});
 }
 
-double response_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+double response_loss_with(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext,
+                          float start_noise) {
   nn::Rng rng(seed);
   return response_loss_and_grad(m.store, m.response, m.adapter, b.z.data(), b.previous.data(),
-                                b.persons.data(), B, M, b.text.data(), 0.5f, rng, dtext, {})
+                                b.persons.data(), B, M, b.text.data(), 0.5f, start_noise, rng,
+                                dtext, {})
       .total;
+}
+
+double response_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+  return response_loss_with(m, b, seed, dtext, 0.f);
+}
+
+// the reaction path from C + sigma eps_a (sflow_paths.h)
+double noisy_start_response_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+  return response_loss_with(m, b, seed, dtext, 0.7f);
 }
 
 void check_gradients(TinyModel& m, Batch& b,
@@ -122,6 +133,19 @@ TEST(FlowTrainTest, ResponseGradientsReachTheContextAdapter) {
     if (m.store.name(i).rfind("sflow.context.", 0) == 0)
       for (int64_t j = 0; j < m.store.numel(i); ++j) adapter_grad += std::abs(m.store.grad(i)[j]);
   EXPECT_GT(adapter_grad, 0.0);
+}
+
+// The context reaches the loss through the noisy start too (dS/dC = I); the noise changes the
+// loss, and steps still lower it.
+TEST(FlowTrainTest, ResponseWithANoisyStartTrains) {
+  TinyModel m;
+  Batch b;
+  check_gradients(m, b, noisy_start_response_loss, "S-Flow from a noisy start");
+  std::vector<float> dtext;
+  EXPECT_NE(noisy_start_response_loss(m, b, 99, dtext), response_loss(m, b, 99, dtext));
+  const double before = noisy_start_response_loss(m, b, 99, dtext);
+  adam_steps(m, b, noisy_start_response_loss);
+  EXPECT_LT(noisy_start_response_loss(m, b, 99, dtext), 0.7 * before);
 }
 
 // The shared-backbone ablation trains both losses at once: every backbone tensor's gradient is

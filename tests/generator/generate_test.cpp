@@ -18,6 +18,7 @@
 #include "umf/generator/data/corpus_io.h"
 #include "umf/generator/flow/flow_trainer.h"
 #include "umf/generator/generate.h"
+#include "umf/generator/response_eval.h"
 #include "umf/generator/text/vocab.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/error.h"
@@ -505,6 +506,61 @@ TEST(GenerateTest, SharedBackboneTrainsBothFlowsAndGenerates) {
     for (int64_t t = 0; t < m.num_frames(); ++t)
       ASSERT_TRUE(m.joint_d(t, 0).allFinite()) << t;
   EXPECT_EQ(generate_scene(vae, after, vocab, g).people[2].p_W, s.people[2].p_W);
+}
+
+// An S-Flow trained from a noisy reaction start (FlowConfig::response_start_noise) keeps it in
+// its file and samples with it; evaluate_responses counts every responder of every window once
+// per seed, finds the data's own closest approach, is deterministic, and refuses flows without
+// an S-Flow.
+TEST(GenerateTest, ResponsesFromANoisyStartAreEvaluatedOnKnownData) {
+  const fs::path dir = test::scratch_dir();
+  flow::FlowTrainOptions o = small_multi_person_setup(dir);
+  o.config.response_start_noise = 1.f;
+  ASSERT_TRUE(train_both_flows(o, dir));
+  const flow::FlowModel flows = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_EQ(flows.config.response_start_noise, 1.f);
+  EXPECT_EQ(flow::flow_nets(flows).response_start_noise, 1.f);
+  const vae::VaeModel vae = vae::load_vae_model(o.vae);
+  const text::Vocab vocab = text::Vocab::load(o.vocab);
+  const flow::LatentSet set = flow::encode_latent_set(vae, o.data, "train", false);
+
+  ResponseEvalOptions options;
+  options.seeds = {1, 2};
+  options.budget.response_steps = 2;
+  options.max_responders = 1;
+  const ResponseEvalFigures f = evaluate_responses(vae, flows, vocab, set, options);
+  int windows = 0;
+  double closest_data = 0;  // the second person to the first, over the frames
+  for (const flow::LatentWindow& w : set.windows) {
+    if (w.persons < 2) continue;
+    ++windows;
+    const size_t PR = static_cast<size_t>(set.P) * set.R;
+    const Scene s = decode_people(
+        vae, {{w.z.begin(), w.z.begin() + PR}, {w.z.begin() + PR, w.z.begin() + 2 * PR}},
+        set.frames, {false, false});
+    double closest = INFINITY;
+    for (int64_t t = 0; t < s.num_frames(); ++t)
+      closest = std::min(closest,
+                         (s.people[1].joint_d(t, 0) - s.people[0].joint_d(t, 0)).head<2>().norm());
+    closest_data += closest;
+  }
+  ASSERT_GT(windows, 0) << "the small corpus has no multi-person window";
+  EXPECT_EQ(f.windows, windows);
+  EXPECT_EQ(f.responders, 2 * windows);
+  EXPECT_NEAR(f.closest_data_m, closest_data / windows, 1e-6);
+  EXPECT_GE(f.overlap_model, 0.0);
+  EXPECT_LE(f.overlap_model, 1.0);
+  EXPECT_TRUE(std::isfinite(f.closest_model_m) && std::isfinite(f.latent_rmse));
+  EXPECT_GT(f.latent_rmse, 0.0);
+  const ResponseEvalFigures again = evaluate_responses(vae, flows, vocab, set, options);
+  EXPECT_EQ(again.closest_model_m, f.closest_model_m);
+  EXPECT_EQ(again.latent_rmse, f.latent_rmse);
+
+  const flow::FlowModel prior_only = flow::load_flow_model(o.prior_flows);
+  EXPECT_NE(test::error_of([&] {
+              evaluate_responses(vae, prior_only, vocab, set, options);
+            }).find("no trained S-Flow"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // "1 + N" sampling with random weights: the step split, N = 1 uses no S-Flow, the number of
-// network passes, determinism for a seed, and guidance at w = 1 ignoring the null text.
+// network passes, determinism for a seed, guidance at w = 1 ignoring the null text, and each
+// flow's own guidance scale.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -88,6 +89,7 @@ TEST(SamplerTest, GuidanceOfOneIsTheConditionalVelocity) {
   budget.prior_steps = 4;
   budget.response_steps = 2;
   budget.cfg = 1.f;
+  budget.response_cfg = 1.f;
   const TextCondition text = texts(3);
   TextCondition other_null = text;
   other_null.prior_null = texts(4).prior_null;
@@ -96,9 +98,62 @@ TEST(SamplerTest, GuidanceOfOneIsTheConditionalVelocity) {
   EXPECT_EQ(sample_people(m.nets, text, 2, budget, a),
             sample_people(m.nets, other_null, 2, budget, b));
   budget.cfg = 3.f;
+  budget.response_cfg = 3.f;
   nn::Rng c(1), d(1);
   EXPECT_NE(sample_people(m.nets, text, 2, budget, c),
             sample_people(m.nets, other_null, 2, budget, d));
+}
+
+// S-Flow's reaction path from C + sigma eps_a: the first person as without it, the others
+// otherwise, the same for a seed.
+TEST(SamplerTest, ANoisyResponseStartChangesOnlyTheResponses) {
+  TinyModel m;
+  SamplerBudget budget;
+  budget.prior_steps = 4;
+  budget.response_steps = 2;
+  const TextCondition text = texts(5);
+  const auto people = [&](float noise) {
+    FlowNets nets = m.nets;
+    nets.response_start_noise = noise;
+    nn::Rng rng(3);
+    return sample_people(nets, text, 3, budget, rng);
+  };
+  const auto plain = people(0.f), noisy = people(1.f);
+  EXPECT_EQ(noisy[0], plain[0]);
+  EXPECT_NE(noisy[1], plain[1]);
+  EXPECT_NE(noisy[2], plain[2]);
+  EXPECT_EQ(people(1.f), noisy);
+}
+
+// P-Flow's scale guides the first person only, S-Flow's every further one: at w = 1 a flow's
+// null text makes no difference, at w = 3 it does.
+TEST(SamplerTest, EachFlowHasItsOwnGuidanceScale) {
+  TinyModel m;
+  SamplerBudget budget;
+  budget.prior_steps = 4;
+  budget.response_steps = 2;
+  const TextCondition text = texts(3);
+  TextCondition other_prior_null = text, other_response_null = text;
+  other_prior_null.prior_null = texts(4).prior_null;
+  other_response_null.response_null = texts(4).response_null;
+  const auto people = [&](const TextCondition& t) {
+    nn::Rng rng(1);
+    return sample_people(m.nets, t, 2, budget, rng);
+  };
+  budget.cfg = 3.f;
+  budget.response_cfg = 1.f;
+  const auto guided_prior = people(text);
+  EXPECT_EQ(people(other_response_null), guided_prior);
+  const auto other_prior = people(other_prior_null);
+  EXPECT_NE(other_prior[0], guided_prior[0]);
+  EXPECT_NE(other_prior[1], guided_prior[1]);  // the response follows its context
+  budget.cfg = 1.f;
+  budget.response_cfg = 3.f;
+  const auto guided_response = people(text);
+  EXPECT_EQ(people(other_prior_null), guided_response);
+  const auto other_response = people(other_response_null);
+  EXPECT_EQ(other_response[0], guided_response[0]);
+  EXPECT_NE(other_response[1], guided_response[1]);
 }
 
 }  // namespace

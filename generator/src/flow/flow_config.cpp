@@ -1,6 +1,8 @@
 // The flows' hyper-parameters from and to JSON (flow_config.h).
 #include "umf/generator/flow/flow_config.h"
 
+#include <cstdio>
+
 #include "umf/generator/json_reader.h"
 #include "umf/motion/error.h"
 #include "umf/motion/io.h"
@@ -9,6 +11,12 @@ namespace umf::flow {
 namespace {
 
 using nlohmann::json;
+
+std::string number_text(double x) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g", x);
+  return text;
+}
 
 TransformerConfig transformer_from_json(const json& j, const std::string& where, bool skip) {
   const JsonReader r(j, where, {"width", "layers", "heads", "ff", "dropout"});
@@ -80,10 +88,10 @@ SamplingDefaults sampling_from_json(const json& j, const std::string& where) {
 }  // namespace
 
 FlowConfig flow_config_from_json(const json& j, const std::string& where) {
-  const JsonReader r(j, where,
-                     {"name", "stages", "prior_text", "response_text", "prior", "response",
-                      "shared_backbone", "adapter", "lambda_recon", "max_people", "train",
-                      "sampling"});
+  const JsonReader r(
+      j, where,
+      {"name", "stages", "prior_text", "response_text", "prior", "response", "shared_backbone",
+       "adapter", "lambda_recon", "response_start_noise", "max_people", "train", "sampling"});
   FlowConfig c;
   if (r.has("name")) c.name = r.text("name");
   c.stages = r.integer("stages", 1, 8);
@@ -97,6 +105,8 @@ FlowConfig flow_config_from_json(const json& j, const std::string& where) {
   c.context_adapter = !r.at("adapter").is_null();  // null: the no-adapter ablation
   if (c.context_adapter) c.adapter = transformer_from_json(r.at("adapter"), where + ": adapter", false);
   c.lambda_recon = r.number("lambda_recon", 0, 1e6);
+  if (r.has("response_start_noise"))
+    c.response_start_noise = r.number("response_start_noise", 0, 100);
   c.max_people = r.integer("max_people", 2, 1024);
   c.train = train_from_json(r.at("train"), where + ": train");
   c.sampling = sampling_from_json(r.at("sampling"), where + ": sampling");
@@ -116,6 +126,7 @@ json flow_config_json(const FlowConfig& c) {
           {"shared_backbone", c.shared_backbone},
           {"adapter", c.context_adapter ? transformer_json(c.adapter) : json(nullptr)},
           {"lambda_recon", c.lambda_recon},
+          {"response_start_noise", c.response_start_noise},
           {"max_people", c.max_people},
           {"train",
            {{"batch", c.train.batch},
@@ -147,6 +158,7 @@ bool same_flow_network(const FlowConfig& a, const FlowConfig& b) {
   network.name = b.name;
   network.train = b.train;
   network.sampling = b.sampling;
+  network.response_start_noise = b.response_start_noise;  // how S-Flow is trained, not its size
   return network == b;
 }
 
@@ -157,7 +169,11 @@ std::string flow_config_summary(const FlowConfig& c) {
   return c.name + " (P-Flow " + net(c.prior) + ", " + std::to_string(c.stages) +
          " stages; S-Flow " + (c.shared_backbone ? "on P-Flow's backbone" : net(c.response)) +
          "; adapter " +
-         (c.context_adapter ? net(c.adapter) : std::string("none: the latents' mean")) + ")";
+         (c.context_adapter ? net(c.adapter) : std::string("none: the latents' mean")) +
+         (c.response_start_noise > 0
+              ? "; reaction start noise " + number_text(c.response_start_noise)
+              : std::string()) +
+         ")";
 }
 
 }  // namespace umf::flow

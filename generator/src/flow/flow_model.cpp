@@ -176,6 +176,7 @@ FlowNets flow_nets(const FlowModel& m) {
   nets.response = &m.response.net;
   nets.adapter = &m.response.adapter;
   nets.schedule = m.schedule;
+  nets.response_start_noise = m.config.response_start_noise;
   return nets;
 }
 

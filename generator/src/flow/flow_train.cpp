@@ -72,8 +72,8 @@ double prior_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
 ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
                                     const ContextAdapter& adapter, const float* W,
                                     const float* previous, const int* persons, int B, int M,
-                                    const float* text, float lambda_recon, nn::Rng& rng,
-                                    std::vector<float>& dtext, nn::RunMode mode) {
+                                    const float* text, float lambda_recon, float start_noise,
+                                    nn::Rng& rng, std::vector<float>& dtext, nn::RunMode mode) {
   const int P = net.dims.latent_tokens, R = net.dims.latent_dim, E = net.dims.text_width;
   const int side = latent_grid_side(P);
   const size_t per = rows(P, R), n = rows(B, P) * R;
@@ -87,7 +87,12 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
     const std::vector<float> eps = nn::normals(per, rng);
     const std::vector<float> w(W + b * per, W + (b + 1) * per);
     const std::vector<float> c(&context.context[b * per], &context.context[(b + 1) * per]);
-    const SFlowExample ex = sflow_example(w, c, eps, P, R, t[b]);
+    std::vector<float> start = c;  // drawn only with noise: sigma 0 trains as before, draw for draw
+    if (start_noise > 0) {
+      const std::vector<float> eps_a = nn::normals(per, rng);
+      for (size_t i = 0; i < per; ++i) start[i] += start_noise * eps_a[i];
+    }
+    const SFlowExample ex = sflow_example(w, c, start, eps, P, R, t[b]);
     input.insert(input.end(), ex.input.begin(), ex.input.end());
     target_r.insert(target_r.end(), ex.target_r.begin(), ex.target_r.end());
     target_a.insert(target_a.end(), ex.target_a.begin(), ex.target_a.end());
@@ -115,7 +120,8 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
   FlowScratch scratch;
   flow_net_backward(dtext.data(), dinput.data(), store, scratch, dv.data(), acts, net);
 
-  // C enters x_r = t C + (1 - t) eps, x_a = t W + (1 - t) C, target_a = W - C, target_r = C - eps
+  // C enters x_r = t C + (1 - t) eps, x_a = t W + (1 - t) S, target_a = W - S, target_r = C - eps
+  // through S = C + sigma eps_a (dS/dC = I)
   const auto [dx_r, dx_a] = split_channels(dinput, N, R);
   std::vector<float> dcontext(n);
   for (int b = 0; b < B; ++b)

@@ -152,9 +152,10 @@ class StageLoss {
     nn::ParamStore& store = response_store(model_);
     text_.forward(vocab_, texts, store, s.text, mode);
     std::vector<float> dtext;
-    const ResponseLoss r = response_loss_and_grad(
-        store, s.net, s.adapter, W.data(), previous.data(), persons.data(), B, M,
-        text_.pooled.data(), model_.config.lambda_recon, rng, dtext, mode);
+    const ResponseLoss r =
+        response_loss_and_grad(store, s.net, s.adapter, W.data(), previous.data(), persons.data(),
+                               B, M, text_.pooled.data(), model_.config.lambda_recon,
+                               model_.config.response_start_noise, rng, dtext, mode);
     text_.backward(store, s.text, dtext);
     return {r.total, r.reaction, r.context};
   }
@@ -200,8 +201,9 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   if (m.trained == "none") fail(where, "holds no trained P-Flow (train pflow first)");
   if (m.vae_fingerprint != vae_id)
     fail(where, "was trained on the latents of another VAE than " + o.vae.string());
-  FlowConfig kept = m.config;  // S-Flow's own epochs are this run's to choose
+  FlowConfig kept = m.config;  // S-Flow's own epochs and start noise are this run's to choose
   kept.train.response_epochs = o.config.train.response_epochs;
+  kept.response_start_noise = o.config.response_start_noise;
   if (!(kept == o.config))
     fail(where, "holds the flows " + flow_config_summary(m.config) + ", not the config given (" +
                     flow_config_summary(o.config) + ")");

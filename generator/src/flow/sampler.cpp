@@ -102,13 +102,24 @@ std::vector<float> sample_response(const FlowNets& nets, const TextCondition& te
   context_adapter_forward(adapter, z.data(), &M, 1, M, *nets.response_store, *nets.adapter, {}, flops);
   ++c.adapter_evaluations;
   const std::vector<float> eps = nn::normals(static_cast<size_t>(P) * R, rng);
-  GuidedField field{*nets.response_store, *nets.response, text.response, text.response_null, nullptr,
-                    nets.schedule.full_side, budget.cfg, &c.response_evaluations, flops, {}};
-  const std::vector<float> end =
-      integrate(concat_channels(eps, adapter.context, P, R), 0.0, 1.0, budget.response_steps,
-                budget.solver, [&](const std::vector<float>& x, double t, std::vector<float>& v) {
-                  field(x, t, v);
-                });
+  std::vector<float> start = adapter.context;  // the reaction path's start (sflow_paths.h)
+  if (nets.response_start_noise > 0) {
+    const std::vector<float> eps_a = nn::normals(start.size(), rng);
+    for (size_t i = 0; i < start.size(); ++i) start[i] += nets.response_start_noise * eps_a[i];
+  }
+  GuidedField field{*nets.response_store,
+                    *nets.response,
+                    text.response,
+                    text.response_null,
+                    nullptr,
+                    nets.schedule.full_side,
+                    budget.response_cfg,
+                    &c.response_evaluations,
+                    flops,
+                    {}};
+  const std::vector<float> end = integrate(
+      concat_channels(eps, start, P, R), 0.0, 1.0, budget.response_steps, budget.solver,
+      [&](const std::vector<float>& x, double t, std::vector<float>& v) { field(x, t, v); });
   return split_channels(end, P, R).second;  // x_a: the response
 }
 

@@ -24,9 +24,10 @@ ChannelHalves split_channels(const std::vector<float>& x, int P, int R) {
 }
 
 SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>& C,
-                           const std::vector<float>& eps, int P, int R, double t) {
+                           const std::vector<float>& start, const std::vector<float>& eps, int P,
+                           int R, double t) {
   const size_t n = static_cast<size_t>(P) * R;
-  assert(W.size() == n && C.size() == n && eps.size() == n);
+  assert(W.size() == n && C.size() == n && start.size() == n && eps.size() == n);
   const float tf = static_cast<float>(t);
   std::vector<float> x_r(n), x_a(n);
   SFlowExample ex;
@@ -34,9 +35,9 @@ SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>
   ex.target_a.resize(n);
   for (size_t i = 0; i < n; ++i) {
     x_r[i] = tf * C[i] + (1 - tf) * eps[i];
-    x_a[i] = tf * W[i] + (1 - tf) * C[i];
+    x_a[i] = tf * W[i] + (1 - tf) * start[i];
     ex.target_r[i] = C[i] - eps[i];
-    ex.target_a[i] = W[i] - C[i];
+    ex.target_a[i] = W[i] - start[i];
   }
   ex.input = concat_channels(x_r, x_a, P, R);
   ex.t = t;

@@ -66,6 +66,9 @@ struct FlowConfig {
   TransformerConfig adapter{128, 2, 4, 256, 0.1f};  // the Context Adapter (a plain stack)
   bool context_adapter = true;   // false ("adapter": null): the context is the latents' mean
   float lambda_recon = 1.f;      // S-Flow's context-path weight (0: no context path)
+  // sigma of the noise on S-Flow's reaction-path start, C + sigma eps_a (sflow_paths.h; JSON:
+  // optional, default 0, the paper's noise-free start)
+  float response_start_noise = 0.f;
   int max_people = 16;           // persons per scene the sampler is sized for (>= 2)
   FlowTrainConfig train;
   SamplingDefaults sampling;
@@ -79,7 +82,7 @@ FlowConfig read_flow_config(const std::filesystem::path& path);
 std::string flow_config_summary(const FlowConfig& config);
 
 // Whether two configs build the same networks (the same weights fit both): everything but the
-// name, the training settings and the sampling defaults.
+// name, the training settings, the sampling defaults and S-Flow's start noise.
 bool same_flow_network(const FlowConfig& a, const FlowConfig& b);
 
 }  // namespace umf::flow

@@ -33,11 +33,12 @@ struct ResponseLoss {
   double total = 0, reaction = 0, context = 0;  // total = reaction + lambda * context
 };
 
-// W: (B, P, R) responders' latents, previous: (B, M, P, R) with persons (B) valid slots each.
+// W: (B, P, R) responders' latents, previous: (B, M, P, R) with persons (B) valid slots each;
+// start_noise: the reaction path's start noise sigma (sflow_paths.h; 0: the paper's C).
 ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
                                     const ContextAdapter& adapter, const float* W,
                                     const float* previous, const int* persons, int B, int M,
-                                    const float* text, float lambda_recon, nn::Rng& rng,
-                                    std::vector<float>& dtext, nn::RunMode mode);
+                                    const float* text, float lambda_recon, float start_noise,
+                                    nn::Rng& rng, std::vector<float>& dtext, nn::RunMode mode);
 
 }  // namespace umf::flow

@@ -2,7 +2,7 @@
 // the first person's latent through the pyramid stages, then one S-Flow pass per further person
 // conditioned on the Context Adapter's summary of everyone before it. Every velocity is
 // classifier-free guided: v = v(null text) + w (v(text) - v(null text)), both in one batch of 2
-// (w = 1 needs the conditional pass only).
+// (w = 1 needs the conditional pass only), with P-Flow's and S-Flow's own scales w.
 //
 // Latents are (P, R) row-major, in the VAE's latent space; decoding them is the caller's.
 #pragma once
@@ -21,7 +21,9 @@ struct SamplerBudget {
   int prior_steps = 50;     // P-Flow steps over all stages (most at low resolution)
   int response_steps = 10;  // S-Flow steps per further person
   Solver solver = Solver::kEuler;
-  float cfg = 3.f;          // guidance scale w
+  float cfg = 3.f;  // P-Flow's guidance scale w
+  // S-Flow's guidance scale: RESPONSE_CFG_WHY
+  float response_cfg = 1.f;
   // P-Flow steps of a stage over those of the next finer one (>= 1): 4 gives 40 + 10 of 50
   // (2, 33 + 17, made the same ten-prompt scores with 15 % more FLOPs: docs/BENCHMARKS.md)
   double stage_ratio = 4;
@@ -40,6 +42,7 @@ struct FlowNets {
   const FlowNet* response = nullptr;               // S-Flow
   const ContextAdapter* adapter = nullptr;         // S-Flow's
   PyramidSchedule schedule;
+  float response_start_noise = 0.f;  // sigma: S-Flow's reaction path starts at C + sigma eps_a
 };
 
 // Pooled text vectors (E each) for both flows: the prompt's and the empty text's (the learned

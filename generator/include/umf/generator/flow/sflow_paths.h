@@ -5,6 +5,14 @@
 // with W the responder's latent, C the context adapter's summary of the persons before it and
 // eps ~ N(0, I), all (P, R). Sampling starts from concat(eps, C) at t = 0 and keeps the x_a half
 // at t = 1.
+//
+// One option beyond the paper (FlowConfig::response_start_noise, sigma; 0 is the paper's
+// noise-free reaction path): the reaction path starts from S = C + sigma eps_a, eps_a ~ N(0, I)
+// drawn apart from eps, so x_a = t W + (1 - t) S with target W - S. Why: from the one point C
+// the flow can only reach a spread of responders through eps, which training pairs with no
+// particular W; in practice it learns the mean responder, and where the data put a responder
+// either left or right of the leader (a line of people in a random order) the mean is on the
+// leader (docs/BENCHMARKS.md, "S-Flow's placement").
 #pragma once
 
 #include <vector>
@@ -17,8 +25,10 @@ struct SFlowExample {
   std::vector<float> target_a;  // (P, R) W - C
   double t = 0;
 };
+// start: the reaction path's start S (C itself for the paper's noise-free path).
 SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>& C,
-                           const std::vector<float>& eps, int P, int R, double t);
+                           const std::vector<float>& start, const std::vector<float>& eps, int P,
+                           int R, double t);
 
 // concat(a, b) per token: (P, R) x 2 -> (P, 2R); and the two halves back.
 std::vector<float> concat_channels(const std::vector<float>& a, const std::vector<float>& b, int P,

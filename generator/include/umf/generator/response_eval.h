@@ -1,0 +1,48 @@
+// S-Flow checked against known data: every responder of every multi-person window of a corpus
+// split sampled from the true persons before it (its own clip's caption, the sampler's S-Flow
+// pass), decoded, and its placement compared with the data's. This isolates S-Flow from P-Flow:
+// a generated scene's second person depends on a generated first one, here on a real one.
+//
+// Placement is judged by the pelvis: a responder's closest approach is the least horizontal
+// distance, over the window's frames, from its pelvis to the pelvis of any person before it
+// (metres). People in one spot are what a scene cannot have; a hug's 0.45 m or a side-by-side
+// walk's 1 m is what the prompt asks for.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "umf/generator/flow/flow_data.h"
+#include "umf/generator/flow/flow_model.h"
+#include "umf/generator/flow/sampler.h"
+#include "umf/generator/text/vocab.h"
+#include "umf/generator/vae/vae_model.h"
+
+namespace umf::gen {
+
+struct ResponseEvalOptions {
+  std::vector<uint64_t> seeds = {1};  // one sample of every responder per seed
+  flow::SamplerBudget budget;         // S-Flow's steps, solver and guidance (response_cfg)
+  int max_responders = 3;             // responders 1..this of each window (the larger groups')
+};
+
+// Closer than this to another person's pelvis, two bodies overlap (two hip widths).
+inline constexpr double kOverlapPelvis_m = 0.3;
+
+struct ResponseEvalFigures {
+  int windows = 0;     // multi-person windows used
+  int responders = 0;  // samples: responders x seeds
+  // means over the samples: the closest approach in the data and in the sampled responder,
+  // |sampled - data|, and the fractions closer than kOverlapPelvis_m
+  double closest_data_m = 0, closest_model_m = 0, closest_error_m = 0;
+  double overlap_data = 0, overlap_model = 0;
+  double latent_rmse = 0;  // RMS over samples and elements of (sampled - true latent)
+};
+
+// Throws umf::Error when the set has no window of two or more persons, or when the flows have
+// no trained S-Flow.
+ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::FlowModel& flows,
+                                       const text::Vocab& vocab, const flow::LatentSet& set,
+                                       const ResponseEvalOptions& options);
+
+}  // namespace umf::gen

@@ -1,0 +1,94 @@
+// S-Flow against known data (response_eval.h).
+#include "umf/generator/response_eval.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "umf/generator/generate.h"
+#include "umf/motion/error.h"
+
+namespace umf::gen {
+namespace {
+
+// Horizontal pelvis positions (T, 2) of a decoded person, metres in W.
+std::vector<Eigen::Vector2d> pelvis_path(const Motion& m) {
+  std::vector<Eigen::Vector2d> path(static_cast<size_t>(m.num_frames()));
+  for (int64_t t = 0; t < m.num_frames(); ++t) path[t] = m.joint(t, 0).head<2>().cast<double>();
+  return path;
+}
+
+// The least distance, over frames, from `person` to any of `before`.
+double closest_approach(const std::vector<Eigen::Vector2d>& person,
+                        const std::vector<std::vector<Eigen::Vector2d>>& before) {
+  double closest = INFINITY;
+  for (const auto& other : before)
+    for (size_t t = 0; t < person.size(); ++t)
+      closest = std::min(closest, (person[t] - other[t]).norm());
+  return closest;
+}
+
+// The persons of a window as decoded pelvis paths (without grounding or foot clean-up: only
+// the horizontal placement is compared).
+std::vector<std::vector<Eigen::Vector2d>> decoded_paths(
+    const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents, int rows) {
+  const Scene scene = decode_people(vae, latents, rows, {false, false});
+  std::vector<std::vector<Eigen::Vector2d>> paths;
+  for (const Motion& m : scene.people) paths.push_back(pelvis_path(m));
+  return paths;
+}
+
+}  // namespace
+
+ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::FlowModel& flows,
+                                       const text::Vocab& vocab, const flow::LatentSet& set,
+                                       const ResponseEvalOptions& options) {
+  if (flows.trained != "pflow+sflow")
+    fail("evaluate responses", "the flows have no trained S-Flow");
+  const flow::FlowNets nets = flow::flow_nets(flows);
+  const size_t PR = static_cast<size_t>(set.P) * set.R;
+  ResponseEvalFigures f;
+  double squared = 0;
+  for (const flow::LatentWindow& w : set.windows) {
+    if (w.persons < 2) continue;
+    ++f.windows;
+    std::vector<std::vector<float>> people;
+    for (int n = 0; n < w.persons; ++n)
+      people.emplace_back(w.z.begin() + n * PR, w.z.begin() + (n + 1) * PR);
+    const auto data_paths = decoded_paths(vae, people, set.frames);
+    const flow::TextCondition text =
+        flow::encode_condition(flows, vocab, set.captions[w.clip].front());
+    const int last = std::min(w.persons - 1, options.max_responders);
+    for (int m = 1; m <= last; ++m) {
+      const std::vector<std::vector<float>> before(people.begin(), people.begin() + m);
+      const std::vector<std::vector<Eigen::Vector2d>> before_paths(data_paths.begin(),
+                                                                   data_paths.begin() + m);
+      const double data = closest_approach(data_paths[m], before_paths);
+      for (const uint64_t seed : options.seeds) {
+        // a stream per window, responder and seed: the figures do not depend on the order
+        nn::Rng rng(seed * 1000003ull + static_cast<uint64_t>(f.windows) * 17ull + m);
+        const std::vector<float> z = flow::sample_response(nets, text, before, options.budget, rng);
+        const double model =
+            closest_approach(decoded_paths(vae, {z}, set.frames).front(), before_paths);
+        for (size_t i = 0; i < PR; ++i) squared += std::pow(z[i] - people[m][i], 2);
+        f.closest_data_m += data;
+        f.closest_model_m += model;
+        f.closest_error_m += std::abs(model - data);
+        f.overlap_data += data < kOverlapPelvis_m;
+        f.overlap_model += model < kOverlapPelvis_m;
+        ++f.responders;
+      }
+    }
+  }
+  if (f.responders == 0)
+    fail("evaluate responses", "the split has no window of two or more people");
+  const double n = f.responders;
+  f.closest_data_m /= n;
+  f.closest_model_m /= n;
+  f.closest_error_m /= n;
+  f.overlap_data /= n;
+  f.overlap_model /= n;
+  f.latent_rmse = std::sqrt(squared / (n * PR));
+  return f;
+}
+
+}  // namespace umf::gen
