@@ -1,4 +1,4 @@
-// `umf eval responses --data CORPUS [--split test] [--model DIR] [--seeds 1,2,3]
+// `umf eval responses --data CORPUS [--split test] [--model DIR] [--seeds 1,2,3] [--caption T]
 // [--response-steps 10] [--solver euler] [--response-cfg W] [--json FILE]`: S-Flow checked on
 // known data (generator/include/umf/generator/response_eval.h): every responder of the split's
 // multi-person windows sampled from the true persons before it, its placement against the data's.
@@ -18,7 +18,7 @@ namespace umf::cli {
 namespace {
 
 struct EvalResponsesOptions {
-  std::string data, split = "test", model, vocab, seeds = "1", solver = "euler", json;
+  std::string data, split = "test", model, vocab, seeds = "1", solver = "euler", json, caption;
   int response_steps = flow::SamplerBudget{}.response_steps, max_responders = 3;
   double response_cfg = flow::SamplerBudget{}.response_cfg;
 };
@@ -51,13 +51,15 @@ nlohmann::json figures_json(const gen::ResponseEvalFigures& f) {
           {"closest_error_m", f.closest_error_m},
           {"overlap_data", f.overlap_data},
           {"overlap_model", f.overlap_model},
-          {"latent_rmse", f.latent_rmse}};
+          {"latent_rmse", f.latent_rmse},
+          {"latent_spread", f.latent_spread}};
 }
 
 int run_eval_responses(const EvalResponsesOptions& o) {
   gen::ResponseEvalOptions options;
   options.seeds = parse_seeds(o.seeds);
   options.max_responders = o.max_responders;
+  options.caption_contains = o.caption;
   options.budget.response_steps = o.response_steps;
   options.budget.solver = flow::parse_solver(o.solver, "--solver");
   options.budget.response_cfg = static_cast<float>(o.response_cfg);
@@ -67,9 +69,10 @@ int run_eval_responses(const EvalResponsesOptions& o) {
   const gen::ResponseEvalFigures f =
       gen::evaluate_responses(model->vae, model->flows, model->vocab, set, options);
   std::printf(
-      "%d responders of %d multi-person windows (%s split of %s), %zu seed(s), S-Flow "
+      "%d responders of %d multi-person windows%s (%s split of %s), %zu seed(s), S-Flow "
       "%d %s steps at guidance %g:\n",
-      f.responders / static_cast<int>(options.seeds.size()), f.windows, o.split.c_str(),
+      f.responders / static_cast<int>(options.seeds.size()), f.windows,
+      o.caption.empty() ? "" : (" captioned '" + o.caption + "'").c_str(), o.split.c_str(),
       o.data.c_str(), options.seeds.size(), o.response_steps, o.solver.c_str(), o.response_cfg);
   std::printf(
       "  closest approach to a person before it: data %.2f m, sampled %.2f m, "
@@ -77,7 +80,8 @@ int run_eval_responses(const EvalResponsesOptions& o) {
       f.closest_data_m, f.closest_model_m, f.closest_error_m);
   std::printf("  closer than %.1f m (bodies overlapping): data %.0f %%, sampled %.0f %%\n",
               gen::kOverlapPelvis_m, 100 * f.overlap_data, 100 * f.overlap_model);
-  std::printf("  latent RMS error %.3f\n", f.latent_rmse);
+  std::printf("  latent RMS error %.3f (the data responders' own spread: %.3f)\n", f.latent_rmse,
+              f.latent_spread);
   if (!o.json.empty()) {
     make_parent_dirs(o.json);
     write_file_atomic(o.json, figures_json(f).dump(2) + "\n");
@@ -117,6 +121,9 @@ void register_eval(Registry& registry) {
   cmd->add_option("--response-cfg", o->response_cfg, "S-Flow's classifier-free guidance scale")
       ->default_val(flow::SamplerBudget{}.response_cfg)
       ->check(CLI::Range(0.0, 100.0));
+  cmd->add_option("--caption", o->caption,
+                  "Only clips with a caption containing this text (e.g. \"side by side\"), "
+                  "sampled with that caption");
   cmd->add_option("--json", o->json, "Write the figures as JSON");
 }
 

@@ -37,6 +37,15 @@ std::vector<std::vector<Eigen::Vector2d>> decoded_paths(
   return paths;
 }
 
+// The caption a window is sampled with: its clip's first, or the first containing `wanted`
+// (empty when none does).
+std::string window_caption(const std::vector<std::string>& captions, const std::string& wanted) {
+  if (wanted.empty()) return captions.front();
+  for (const std::string& c : captions)
+    if (c.find(wanted) != std::string::npos) return c;
+  return {};
+}
+
 }  // namespace
 
 ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::FlowModel& flows,
@@ -48,15 +57,17 @@ ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::Flo
   const size_t PR = static_cast<size_t>(set.P) * set.R;
   ResponseEvalFigures f;
   double squared = 0;
+  std::vector<double> sum(PR, 0.0), sum_squares(PR, 0.0);  // of the true responders
   for (const flow::LatentWindow& w : set.windows) {
     if (w.persons < 2) continue;
+    const std::string caption = window_caption(set.captions[w.clip], options.caption_contains);
+    if (caption.empty()) continue;
     ++f.windows;
     std::vector<std::vector<float>> people;
     for (int n = 0; n < w.persons; ++n)
       people.emplace_back(w.z.begin() + n * PR, w.z.begin() + (n + 1) * PR);
     const auto data_paths = decoded_paths(vae, people, set.frames);
-    const flow::TextCondition text =
-        flow::encode_condition(flows, vocab, set.captions[w.clip].front());
+    const flow::TextCondition text = flow::encode_condition(flows, vocab, caption);
     const int last = std::min(w.persons - 1, options.max_responders);
     for (int m = 1; m <= last; ++m) {
       const std::vector<std::vector<float>> before(people.begin(), people.begin() + m);
@@ -69,7 +80,11 @@ ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::Flo
         const std::vector<float> z = flow::sample_response(nets, text, before, options.budget, rng);
         const double model =
             closest_approach(decoded_paths(vae, {z}, set.frames).front(), before_paths);
-        for (size_t i = 0; i < PR; ++i) squared += std::pow(z[i] - people[m][i], 2);
+        for (size_t i = 0; i < PR; ++i) {
+          squared += std::pow(z[i] - people[m][i], 2);
+          sum[i] += people[m][i];
+          sum_squares[i] += std::pow(people[m][i], 2);
+        }
         f.closest_data_m += data;
         f.closest_model_m += model;
         f.closest_error_m += std::abs(model - data);
@@ -80,7 +95,11 @@ ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::Flo
     }
   }
   if (f.responders == 0)
-    fail("evaluate responses", "the split has no window of two or more people");
+    fail("evaluate responses",
+         "the split has no window of two or more people" +
+             (options.caption_contains.empty()
+                  ? std::string()
+                  : " with a caption containing '" + options.caption_contains + "'"));
   const double n = f.responders;
   f.closest_data_m /= n;
   f.closest_model_m /= n;
@@ -88,6 +107,10 @@ ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::Flo
   f.overlap_data /= n;
   f.overlap_model /= n;
   f.latent_rmse = std::sqrt(squared / (n * PR));
+  double variance = 0;
+  for (size_t i = 0; i < PR; ++i)
+    variance += std::max(0.0, sum_squares[i] / n - std::pow(sum[i] / n, 2));
+  f.latent_spread = std::sqrt(variance / PR);
   return f;
 }
 

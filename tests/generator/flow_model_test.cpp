@@ -153,7 +153,7 @@ TEST(FlowModelTest, BundledModelMatchesItsConfigs) {
   const FlowModel f = load_flow_model(models / "umf-small/flows.safetensors");
   EXPECT_TRUE(
       same_flow_network(f.config, read_flow_config(models / "configs/flows/umf-small.json")));
-  EXPECT_EQ(f.config, read_flow_config(recipe / "flows-finetune.json"));
+  EXPECT_EQ(f.config, read_flow_config(recipe / "sflow-finetune-2.json"));
   EXPECT_EQ(f.trained, "pflow+sflow");
   EXPECT_EQ(f.vae_fingerprint, weights_fingerprint(v.store));
 }

@@ -556,6 +556,22 @@ TEST(GenerateTest, ResponsesFromANoisyStartAreEvaluatedOnKnownData) {
   EXPECT_EQ(again.closest_model_m, f.closest_model_m);
   EXPECT_EQ(again.latent_rmse, f.latent_rmse);
 
+  EXPECT_GT(f.latent_spread, 0.0);
+  // the windows of one kind of clip: fewer, sampled with a caption of that kind
+  std::string kind;
+  for (const flow::LatentWindow& w : set.windows)
+    if (w.persons > 1 && kind.empty()) kind = set.captions[w.clip].front().substr(0, 12);
+  options.caption_contains = kind;
+  const ResponseEvalFigures some = evaluate_responses(vae, flows, vocab, set, options);
+  EXPECT_GT(some.windows, 0);
+  EXPECT_LE(some.windows, f.windows);
+  options.caption_contains = "no caption has this";
+  EXPECT_NE(test::error_of([&] {
+              evaluate_responses(vae, flows, vocab, set, options);
+            }).find("with a caption containing 'no caption has this'"),
+            std::string::npos);
+  options.caption_contains.clear();
+
   const flow::FlowModel prior_only = flow::load_flow_model(o.prior_flows);
   EXPECT_NE(test::error_of([&] {
               evaluate_responses(vae, prior_only, vocab, set, options);

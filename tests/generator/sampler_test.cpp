@@ -30,6 +30,14 @@ TextCondition texts(uint64_t seed) {
   return t;
 }
 
+// 4 P-Flow steps (two stages), 2 S-Flow steps: enough to tell samples apart.
+SamplerBudget short_budget() {
+  SamplerBudget budget;
+  budget.prior_steps = 4;
+  budget.response_steps = 2;
+  return budget;
+}
+
 TEST(SamplerTest, StageStepsFavourTheLowResolution) {
   EXPECT_EQ(stage_steps(50, 2, 2.0), (std::vector<int>{33, 17}));
   EXPECT_EQ(stage_steps(50, 1, 2.0), (std::vector<int>{50}));
@@ -74,9 +82,7 @@ TEST(SamplerTest, OnePersonUsesNoSFlowAndEachFurtherPersonOnePass) {
 TEST(SamplerTest, DeterministicForASeed) {
   TinyModel m;
   const TextCondition text = texts(2);
-  SamplerBudget budget;
-  budget.prior_steps = 4;
-  budget.response_steps = 2;
+  SamplerBudget budget = short_budget();
   nn::Rng a(9), b(9), c(10);
   const auto first = sample_people(m.nets, text, 3, budget, a);
   EXPECT_EQ(sample_people(m.nets, text, 3, budget, b), first);
@@ -85,9 +91,7 @@ TEST(SamplerTest, DeterministicForASeed) {
 
 TEST(SamplerTest, GuidanceOfOneIsTheConditionalVelocity) {
   TinyModel m;
-  SamplerBudget budget;
-  budget.prior_steps = 4;
-  budget.response_steps = 2;
+  SamplerBudget budget = short_budget();
   budget.cfg = 1.f;
   budget.response_cfg = 1.f;
   const TextCondition text = texts(3);
@@ -108,9 +112,7 @@ TEST(SamplerTest, GuidanceOfOneIsTheConditionalVelocity) {
 // otherwise, the same for a seed.
 TEST(SamplerTest, ANoisyResponseStartChangesOnlyTheResponses) {
   TinyModel m;
-  SamplerBudget budget;
-  budget.prior_steps = 4;
-  budget.response_steps = 2;
+  SamplerBudget budget = short_budget();
   const TextCondition text = texts(5);
   const auto people = [&](float noise) {
     FlowNets nets = m.nets;
@@ -129,9 +131,7 @@ TEST(SamplerTest, ANoisyResponseStartChangesOnlyTheResponses) {
 // null text makes no difference, at w = 3 it does.
 TEST(SamplerTest, EachFlowHasItsOwnGuidanceScale) {
   TinyModel m;
-  SamplerBudget budget;
-  budget.prior_steps = 4;
-  budget.response_steps = 2;
+  SamplerBudget budget = short_budget();
   const TextCondition text = texts(3);
   TextCondition other_prior_null = text, other_response_null = text;
   other_prior_null.prior_null = texts(4).prior_null;

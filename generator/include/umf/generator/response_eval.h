@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "umf/generator/flow/flow_data.h"
@@ -24,6 +25,9 @@ struct ResponseEvalOptions {
   std::vector<uint64_t> seeds = {1};  // one sample of every responder per seed
   flow::SamplerBudget budget;         // S-Flow's steps, solver and guidance (response_cfg)
   int max_responders = 3;             // responders 1..this of each window (the larger groups')
+  // only the windows of clips with a caption containing this (e.g. "side by side"), sampled
+  // with that caption; empty: every multi-person window, with its clip's first caption
+  std::string caption_contains;
 };
 
 // Closer than this to another person's pelvis, two bodies overlap (two hip widths).
@@ -37,10 +41,13 @@ struct ResponseEvalFigures {
   double closest_data_m = 0, closest_model_m = 0, closest_error_m = 0;
   double overlap_data = 0, overlap_model = 0;
   double latent_rmse = 0;  // RMS over samples and elements of (sampled - true latent)
+  // the true responders' own spread: the RMS over elements of each element's standard
+  // deviation over the samples (a responder drawn at random from them is sqrt(2) this far off)
+  double latent_spread = 0;
 };
 
-// Throws umf::Error when the set has no window of two or more persons, or when the flows have
-// no trained S-Flow.
+// Throws umf::Error when the set has no window of two or more persons (with the caption asked
+// for), or when the flows have no trained S-Flow.
 ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::FlowModel& flows,
                                        const text::Vocab& vocab, const flow::LatentSet& set,
                                        const ResponseEvalOptions& options);

@@ -22,7 +22,9 @@ struct SamplerBudget {
   int response_steps = 10;  // S-Flow steps per further person
   Solver solver = Solver::kEuler;
   float cfg = 3.f;  // P-Flow's guidance scale w
-  // S-Flow's guidance scale: RESPONSE_CFG_WHY
+  // S-Flow's guidance scale w: 1, the conditional velocity alone (guided as strongly as P-Flow,
+  // the bundled model's embracing pair stays 0.4 m further apart: docs/BENCHMARKS.md, "S-Flow's
+  // placement"); also half the S-Flow work (no null-text pass)
   float response_cfg = 1.f;
   // P-Flow steps of a stage over those of the next finer one (>= 1): 4 gives 40 + 10 of 50
   // (2, 33 + 17, made the same ten-prompt scores with 15 % more FLOPs: docs/BENCHMARKS.md)
