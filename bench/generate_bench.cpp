@@ -49,6 +49,7 @@ gen::GenerateOptions paper_budget(int people) {
   o.budget.solver = flow::Solver::kEuler;
   o.budget.cfg = 3.f;
   o.budget.response_cfg = 3.f;  // guided like P-Flow, as the uniform baseline's every person
+  o.response_candidates = 1;    // one S-Flow draw per further person, as the paper samples
   return o;
 }
 

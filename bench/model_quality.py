@@ -4,7 +4,7 @@ report them, from the `umf` binary alone.
 
   bench/model_quality.py [--model DIR] [--corpus out/corpus] [--clips 40] [--seeds 1,2,3]
                          [--input-limit S] [--stage-ratio R] [--cfg W] [--response-cfg W]
-                         [--response-steps S] [--no-foot-lock]
+                         [--response-steps S] [--response-candidates K] [--no-foot-lock]
 
 1. VAE: `umf vae roundtrip` of every clip of the corpus' test split; the mean joint position
    error pooled over person-frames (each clip's error weighted by persons x frames).
@@ -130,6 +130,8 @@ def generation_figures(a, seeds, work, figures):
                 (["--cfg", str(a.cfg)] if a.cfg is not None else []) +
                 (["--response-cfg", str(a.response_cfg)] if a.response_cfg is not None else []) +
                 (["--response-steps", str(a.response_steps)] if a.response_steps is not None else []) +
+                (["--response-candidates", str(a.response_candidates)]
+                 if a.response_candidates is not None else []) +
                 (["--no-foot-lock"] if a.no_foot_lock else []))
             r = score(a.umf, scene, f"{work}/p{i}_s{seed}.json")
             reports.append(r)
@@ -178,6 +180,8 @@ def main():
                     help="umf generate's --response-cfg (default its own)")
     ap.add_argument("--response-steps", type=int, default=None,
                     help="umf generate's --response-steps (default its own)")
+    ap.add_argument("--response-candidates", type=int, default=None,
+                    help="umf generate's --response-candidates (default its own)")
     ap.add_argument("--no-foot-lock", action="store_true",
                     help="umf generate --no-foot-lock (the decoded feet, grounded)")
     ap.add_argument("--no-vae", action="store_true", help="skip 1. and 2. (a flows-only check)")

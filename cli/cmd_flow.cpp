@@ -34,6 +34,7 @@ struct TrainFlowOptions {
 struct GenerateCliOptions {
   std::string text, model, vocab, out, solver = "euler";
   int people = 2, prior_steps = 50, response_steps = 10;
+  int response_candidates = gen::GenerateOptions{}.response_candidates;
   uint64_t seed = 1;
   double seconds = 0, cfg = 3, stage_ratio = flow::SamplerBudget{}.stage_ratio;
   double response_cfg = flow::SamplerBudget{}.response_cfg;
@@ -192,6 +193,7 @@ int run_generate(const GenerateCliOptions& o) {
   g.budget.solver = flow::parse_solver(o.solver, "--solver");
   g.budget.cfg = static_cast<float>(o.cfg);
   g.budget.response_cfg = static_cast<float>(o.response_cfg);
+  g.response_candidates = o.response_candidates;
   g.foot_lock = !o.no_foot_lock;
   g.ground = !o.no_ground;
   gen::GenerateStats stats;
@@ -297,6 +299,12 @@ void register_flow(Registry& registry) {
   generate->add_option("--response-steps", g->response_steps, "S-Flow steps per further person")
       ->default_val(10)
       ->check(CLI::Range(1, 100000));
+  generate
+      ->add_option("--response-candidates", g->response_candidates,
+                   "S-Flow samples per further person, at most: the first that keeps 0.3 m "
+                   "from everyone before it is taken, else the one that comes least close")
+      ->default_val(gen::GenerateOptions{}.response_candidates)
+      ->check(CLI::Range(1, 1000));
   generate->add_option("--solver", g->solver, "euler or rk4")->default_val("euler");
   generate
       ->add_option("--cfg", g->cfg, "P-Flow's classifier-free guidance scale w (the first person)")

@@ -35,6 +35,7 @@ Scene generate_with(const LoadedModel& m, const gen::GenerateOptions& o, gen::Ge
       {"solver", flow::solver_name(o.budget.solver)},
       {"cfg", o.budget.cfg},
       {"response_cfg", o.budget.response_cfg},
+      {"response_candidates", o.response_candidates},
       {"ground", o.ground},
       {"foot_lock", o.foot_lock},
       {"vae", vae::vae_config_summary(m.vae.config)},

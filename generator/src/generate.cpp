@@ -1,6 +1,7 @@
 // Text to N people's motion (generate.h).
 #include "umf/generator/generate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -34,7 +35,59 @@ FootLockOptions clean_contacts(bool grounded) {
   return o;
 }
 
+// The first person from P-Flow, then each further one drawn from S-Flow up to `candidates`
+// times (GenerateOptions::response_candidates): the first draw that keeps kOverlapPelvis_m from
+// everyone before it is taken, else the draw that comes least close. Placement is judged on the
+// decoded pelvis, before grounding and the foot clean-up (which move a person by millimetres).
+std::vector<std::vector<float>> sample_placed_people(
+    const vae::VaeModel& vae, const flow::FlowNets& nets, const flow::TextCondition& text,
+    int people, int candidates, int rows, const flow::SamplerBudget& budget, nn::Rng& rng,
+    flow::SamplerCounts* counts, nn::FlopCounter* flops, vae::VaeActs* workspace) {
+  if (candidates <= 1 || people == 1)
+    return flow::sample_people(nets, text, people, budget, rng, counts, flops);
+  const auto path_of = [&](const std::vector<float>& z) {
+    return pelvis_path_xy(
+        decode_people(vae, {z}, rows, {false, false}, flops, workspace).people[0]);
+  };
+  std::vector<std::vector<float>> latents = {
+      flow::sample_prior(nets, text, 1, budget, rng, counts, flops)};
+  std::vector<std::vector<Eigen::Vector2d>> paths = {path_of(latents[0])};
+  while (static_cast<int>(latents.size()) < people) {
+    std::vector<float> best;
+    std::vector<Eigen::Vector2d> best_path;
+    double best_closest = -1;
+    for (int k = 0; k < candidates && best_closest < kOverlapPelvis_m; ++k) {
+      std::vector<float> z = flow::sample_response(nets, text, latents, budget, rng, counts, flops);
+      std::vector<Eigen::Vector2d> path = path_of(z);
+      const double closest = closest_approach(path, paths);
+      if (closest > best_closest) {
+        best = std::move(z);
+        best_path = std::move(path);
+        best_closest = closest;
+      }
+    }
+    latents.push_back(std::move(best));
+    paths.push_back(std::move(best_path));
+  }
+  return latents;
+}
+
 }  // namespace
+
+std::vector<Eigen::Vector2d> pelvis_path_xy(const Motion& person) {
+  std::vector<Eigen::Vector2d> path(static_cast<size_t>(person.num_frames()));
+  for (int64_t t = 0; t < person.num_frames(); ++t) path[t] = person.joint_d(t, 0).head<2>();
+  return path;
+}
+
+double closest_approach(const std::vector<Eigen::Vector2d>& person,
+                        const std::vector<std::vector<Eigen::Vector2d>>& others) {
+  double closest = INFINITY;
+  for (const std::vector<Eigen::Vector2d>& other : others)
+    for (size_t t = 0; t < std::min(person.size(), other.size()); ++t)
+      closest = std::min(closest, (person[t] - other[t]).norm());
+  return closest;
+}
 
 double max_seconds(const vae::VaeModel& vae) {
   return vae.config.train.crop_frames / vae.config.fps;
@@ -94,6 +147,9 @@ Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const 
     fail("generate",
          "the stage ratio must be a finite number >= 1 (steps of a pyramid stage "
          "over those of the next finer one)");
+  if (o.response_candidates < 1)
+    fail("generate", "--response-candidates " + std::to_string(o.response_candidates) +
+                         ": at least one S-Flow sample per further person");
   if (o.budget.prior_steps < flows.schedule.stages() || o.budget.response_steps < 1)
     fail("generate", "the budget needs at least one step per pyramid stage (" +
                          std::to_string(flows.schedule.stages()) + ") and per S-Flow pass");
@@ -103,8 +159,9 @@ Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const 
   nn::Rng rng(o.seed);
   nn::FlopCounter flops;
   flow::SamplerCounts counts;
-  const std::vector<std::vector<float>> latents = flow::sample_people(
-      flow::flow_nets(flows), condition, o.people, o.budget, rng, &counts, &flops);
+  const std::vector<std::vector<float>> latents =
+      sample_placed_people(vae, flow::flow_nets(flows), condition, o.people, o.response_candidates,
+                           rows, o.budget, rng, &counts, &flops, &workspace_->decode);
   Scene scene =
       decode_people(vae, latents, rows, {o.ground, o.foot_lock}, &flops, &workspace_->decode);
   scene.texts = {o.text};

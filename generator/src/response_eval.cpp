@@ -10,30 +10,13 @@
 namespace umf::gen {
 namespace {
 
-// Horizontal pelvis positions (T, 2) of a decoded person, metres in W.
-std::vector<Eigen::Vector2d> pelvis_path(const Motion& m) {
-  std::vector<Eigen::Vector2d> path(static_cast<size_t>(m.num_frames()));
-  for (int64_t t = 0; t < m.num_frames(); ++t) path[t] = m.joint(t, 0).head<2>().cast<double>();
-  return path;
-}
-
-// The least distance, over frames, from `person` to any of `before`.
-double closest_approach(const std::vector<Eigen::Vector2d>& person,
-                        const std::vector<std::vector<Eigen::Vector2d>>& before) {
-  double closest = INFINITY;
-  for (const auto& other : before)
-    for (size_t t = 0; t < person.size(); ++t)
-      closest = std::min(closest, (person[t] - other[t]).norm());
-  return closest;
-}
-
 // The persons of a window as decoded pelvis paths (without grounding or foot clean-up: only
 // the horizontal placement is compared).
 std::vector<std::vector<Eigen::Vector2d>> decoded_paths(
     const vae::VaeModel& vae, const std::vector<std::vector<float>>& latents, int rows) {
   const Scene scene = decode_people(vae, latents, rows, {false, false});
   std::vector<std::vector<Eigen::Vector2d>> paths;
-  for (const Motion& m : scene.people) paths.push_back(pelvis_path(m));
+  for (const Motion& m : scene.people) paths.push_back(pelvis_path_xy(m));
   return paths;
 }
 

@@ -83,7 +83,14 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   RunResult r = run_umf(gen + (m.dir / "a.npz").string(), m.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("generated 3 person(s), 41 frames at 30 fps"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("(seed 4, 50 P-Flow + 20 S-Flow evaluations"), std::string::npos) << r.out;
+  // two further persons, 10 S-Flow steps per draw, 1 to 8 draws each (--response-candidates)
+  const std::string counts = "(seed 4, 50 P-Flow + ";
+  const size_t at = r.out.find(counts);
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const int response_evaluations = std::stoi(r.out.substr(at + counts.size()));
+  EXPECT_EQ(response_evaluations % 10, 0) << r.out;
+  EXPECT_GE(response_evaluations, 20) << r.out;
+  EXPECT_LE(response_evaluations, 160) << r.out;
   const Scene a = scene_read(m.dir / "a.npz");
   EXPECT_EQ(a.num_people(), 3);
   EXPECT_EQ(a.texts, std::vector<std::string>{"someone waves"});
@@ -139,6 +146,7 @@ TEST(FlowCliTest, TrainAllMakesAModelFolderThatGenerates) {
   EXPECT_EQ(c.extra_meta["generate"]["response_cfg"], 2.0);
   EXPECT_EQ(a.extra_meta["generate"]["cfg"], 3.0);
   EXPECT_EQ(a.extra_meta["generate"]["response_cfg"], 1.0);  // the default
+  EXPECT_EQ(a.extra_meta["generate"]["response_candidates"], 8);  // the default
 }
 
 // `umf eval responses`: S-Flow against the corpus' own responders, figures on stdout and as JSON.
@@ -201,6 +209,8 @@ TEST(FlowCliTest, BadInputIsAOneLineErrorAndWritesNothing) {
   EXPECT_EQ(run_umf("generate --text hi --people 0" + model + out, m.dir).exit_code, 2);
   EXPECT_EQ(run_umf("generate --text hi --stage-ratio 0.5" + model + out, m.dir).exit_code, 2);
   EXPECT_EQ(run_umf("generate --text hi --response-cfg -1" + model + out, m.dir).exit_code, 2);
+  EXPECT_EQ(run_umf("generate --text hi --response-candidates 0" + model + out, m.dir).exit_code,
+            2);
 }
 
 }  // namespace

@@ -579,5 +579,57 @@ TEST(GenerateTest, ResponsesFromANoisyStartAreEvaluatedOnKnownData) {
             std::string::npos);
 }
 
+// With several S-Flow draws per further person, the second person is the paper's single draw
+// when that keeps kOverlapPelvis_m from the first, else a draw that comes no closer; one draw
+// is the paper's sampling exactly; no draw at all is refused.
+TEST(GenerateTest, ResponseCandidatesKeepThePeopleApart) {
+  const fs::path dir = test::scratch_dir();
+  flow::FlowTrainOptions o = small_multi_person_setup(dir);
+  ASSERT_TRUE(train_both_flows(o, dir));
+  const flow::FlowModel flows = flow::load_flow_model(o.out / "flows.safetensors");
+  const vae::VaeModel vae = vae::load_vae_model(o.vae);
+  const text::Vocab vocab = text::Vocab::load(o.vocab);
+  GenerateOptions g;
+  g.text = "two people walk";
+  g.people = 3;
+  g.ground = g.foot_lock = false;  // the pelvis as decoded, which the draws are judged on
+  g.budget.prior_steps = 6;
+  g.budget.response_steps = 2;
+  g.response_candidates = 1;
+  const Scene single = generate_scene(vae, flows, vocab, g);
+  nn::Rng rng(g.seed);
+  const auto latents = flow::sample_people(
+      flow::flow_nets(flows), flow::encode_condition(flows, vocab, g.text), 3, g.budget, rng);
+  const Scene paper = decode_people(vae, latents, vae.config.train.crop_frames, {false, false});
+  for (int n = 0; n < 3; ++n) EXPECT_EQ(single.people[n].p_W, paper.people[n].p_W) << n;
+
+  g.response_candidates = 8;
+  const Scene picked = generate_scene(vae, flows, vocab, g);
+  EXPECT_EQ(picked.people[0].p_W, single.people[0].p_W);  // P-Flow's person is the same
+  const auto closest = [](const Scene& s) {
+    return closest_approach(pelvis_path_xy(s.people[1]), {pelvis_path_xy(s.people[0])});
+  };
+  if (closest(single) >= kOverlapPelvis_m)
+    EXPECT_EQ(picked.people[1].p_W, single.people[1].p_W);
+  else
+    EXPECT_GE(closest(picked), closest(single));
+  EXPECT_EQ(generate_scene(vae, flows, vocab, g).people[2].p_W, picked.people[2].p_W);
+
+  g.response_candidates = 0;
+  EXPECT_NE(
+      test::error_of([&] { generate_scene(vae, flows, vocab, g); }).find("--response-candidates 0"),
+      std::string::npos);
+}
+
+// closest_approach: the least distance over the frames to any other path.
+TEST(GenerateTest, ClosestApproachIsTheLeastDistanceToAnyOther) {
+  const std::vector<Eigen::Vector2d> a = {{0, 0}, {1, 0}, {2, 0}};
+  const std::vector<Eigen::Vector2d> b = {{0, 3}, {1, 1}, {2, 2}}, c = {{5, 0}, {5, 0}, {4, 0}};
+  EXPECT_DOUBLE_EQ(closest_approach(a, {b}), 1.0);
+  EXPECT_DOUBLE_EQ(closest_approach(a, {c}), 2.0);
+  EXPECT_DOUBLE_EQ(closest_approach(a, {c, b}), 1.0);
+  EXPECT_EQ(closest_approach(a, {}), INFINITY);
+}
+
 }  // namespace
 }  // namespace umf::gen

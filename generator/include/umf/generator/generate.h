@@ -27,6 +27,14 @@ struct GenerateOptions {
   double seconds = 0;         // duration; 0: the VAE's training window (its longest)
   bool ground = true;         // each person's lowest joint over the motion at the toe height
   bool foot_lock = true;      // clean foot contacts (decode_people, foot_lock.h)
+  // S-Flow samples drawn for each further person, at most: the first whose pelvis keeps
+  // kOverlapPelvis_m from every person before it over the whole motion is taken, else the one
+  // that comes least close (1: every person's first sample, as the paper samples). Why: S-Flow
+  // puts about a quarter of its responders on another person's spot (docs/BENCHMARKS.md,
+  // "S-Flow's placement"), and two bodies in one place is what a scene cannot have. A person
+  // placed well at the first draw costs nothing more; 8 draws at most cost 8 S-Flow passes and
+  // decodings of that person.
+  int response_candidates = 8;
   flow::SamplerBudget budget;
 };
 
@@ -100,6 +108,18 @@ inline constexpr double kRestToeHeight_m = corpus::kToeHeight_m;
 inline constexpr double kSwingToeClearance_m = 0.065;
 inline constexpr double kContactToePelvisSpeed = 1.0;
 inline constexpr double kMaxFlight_s = 0.5;
+
+// Closer than this to another person's pelvis (horizontally), two bodies overlap: about two hip
+// widths. A hug's pair stands 0.42-0.47 m apart in the corpus.
+inline constexpr double kOverlapPelvis_m = 0.3;
+
+// A decoded person's pelvis over the motion, horizontal (x, y) in W, metres.
+std::vector<Eigen::Vector2d> pelvis_path_xy(const Motion& person);
+
+// The least distance over the frames from `person` to any of `others` (the same frame count),
+// metres; infinity when there are no others.
+double closest_approach(const std::vector<Eigen::Vector2d>& person,
+                        const std::vector<std::vector<Eigen::Vector2d>>& others);
 
 // The latents -> the scene (people's joints in W at the VAE's frame rate), `rows` feature rows
 // each (rows + 1 frames), grounded and with the feet locked as `options` say.

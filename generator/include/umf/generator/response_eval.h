@@ -16,6 +16,7 @@
 #include "umf/generator/flow/flow_data.h"
 #include "umf/generator/flow/flow_model.h"
 #include "umf/generator/flow/sampler.h"
+#include "umf/generator/generate.h"
 #include "umf/generator/text/vocab.h"
 #include "umf/generator/vae/vae_model.h"
 
@@ -29,9 +30,6 @@ struct ResponseEvalOptions {
   // with that caption; empty: every multi-person window, with its clip's first caption
   std::string caption_contains;
 };
-
-// Closer than this to another person's pelvis, two bodies overlap (two hip widths).
-inline constexpr double kOverlapPelvis_m = 0.3;
 
 struct ResponseEvalFigures {
   int windows = 0;     // multi-person windows used
