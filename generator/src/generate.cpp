@@ -38,7 +38,8 @@ FootLockOptions clean_contacts(bool grounded) {
 // The first person from P-Flow, then each further one drawn from S-Flow up to `candidates`
 // times (GenerateOptions::response_candidates): the first draw that keeps kOverlapPelvis_m from
 // everyone before it is taken, else the draw that comes least close. Placement is judged on the
-// decoded pelvis, before grounding and the foot clean-up (which move a person by millimetres).
+// decoded pelvis, before grounding and the foot clean-up (which holds a person gliding on both
+// feet back, so the final distances can differ from the judged ones).
 std::vector<std::vector<float>> sample_placed_people(
     const vae::VaeModel& vae, const flow::FlowNets& nets, const flow::TextCondition& text,
     int people, int candidates, int rows, const flow::SamplerBudget& budget, nn::Rng& rng,
@@ -60,7 +61,7 @@ std::vector<std::vector<float>> sample_placed_people(
       std::vector<float> z = flow::sample_response(nets, text, latents, budget, rng, counts, flops);
       std::vector<Eigen::Vector2d> path = path_of(z);
       const double closest = closest_approach(path, paths);
-      if (closest > best_closest) {
+      if (k == 0 || closest > best_closest) {  // a NaN distance never wins over a number
         best = std::move(z);
         best_path = std::move(path);
         best_closest = closest;
