@@ -35,45 +35,79 @@ FootLockOptions clean_contacts(bool grounded) {
   return o;
 }
 
-// The first person from P-Flow, then each further one drawn from S-Flow up to `candidates`
-// times (GenerateOptions::response_candidates): the first draw that keeps kOverlapPelvis_m from
-// everyone before it is taken, else the draw that comes least close. Placement is judged on the
-// decoded pelvis, before grounding and the foot clean-up (which holds a person gliding on both
-// feet back, so the final distances can differ from the judged ones).
-std::vector<std::vector<float>> sample_placed_people(
+// Every person's decoded features: the first person from P-Flow, then each further one drawn
+// from S-Flow up to `candidates` times (GenerateOptions::response_candidates): the first draw
+// that keeps kOverlapPelvis_m from everyone before it is taken, else the draw that comes least
+// close. Placement is judged on the decoded pelvis, before grounding and the foot clean-up
+// (which holds a person gliding on both feet back, so the final distances can differ from the
+// judged ones). Each draw is decoded once; the chosen draws' features are what is returned.
+std::vector<FeatureMatrix> sample_placed_people(
     const vae::VaeModel& vae, const flow::FlowNets& nets, const flow::TextCondition& text,
     int people, int candidates, int rows, const flow::SamplerBudget& budget, nn::Rng& rng,
-    flow::SamplerCounts* counts, nn::FlopCounter* flops, vae::VaeActs* workspace) {
-  if (candidates <= 1 || people == 1)
-    return flow::sample_people(nets, text, people, budget, rng, counts, flops);
-  const auto path_of = [&](const std::vector<float>& z) {
-    return pelvis_path_xy(
-        decode_people(vae, {z}, rows, {false, false}, flops, workspace).people[0]);
+    flow::SamplerCounts* counts, nn::FlopCounter* flops, vae::VaeActs& acts) {
+  const auto decode = [&](const std::vector<float>& z) {
+    return decode_features(vae, z, rows, acts, flops);
+  };
+  std::vector<FeatureMatrix> features;
+  if (candidates <= 1 || people == 1) {
+    for (const std::vector<float>& z :
+         flow::sample_people(nets, text, people, budget, rng, counts, flops))
+      features.push_back(decode(z));
+    return features;
+  }
+  const auto path_of = [&](const FeatureMatrix& f) {
+    return pelvis_path_xy(person_from_features(f, vae.config.fps, {false, false}));
   };
   std::vector<std::vector<float>> latents = {
       flow::sample_prior(nets, text, 1, budget, rng, counts, flops)};
-  std::vector<std::vector<Eigen::Vector2d>> paths = {path_of(latents[0])};
+  features.push_back(decode(latents[0]));
+  std::vector<std::vector<Eigen::Vector2d>> paths = {path_of(features[0])};
   while (static_cast<int>(latents.size()) < people) {
     std::vector<float> best;
+    FeatureMatrix best_features;
     std::vector<Eigen::Vector2d> best_path;
     double best_closest = -1;
     for (int k = 0; k < candidates && best_closest < kOverlapPelvis_m; ++k) {
       std::vector<float> z = flow::sample_response(nets, text, latents, budget, rng, counts, flops);
-      std::vector<Eigen::Vector2d> path = path_of(z);
+      FeatureMatrix f = decode(z);
+      std::vector<Eigen::Vector2d> path = path_of(f);
       const double closest = closest_approach(path, paths);
       if (k == 0 || closest > best_closest) {  // a NaN distance never wins over a number
         best = std::move(z);
+        best_features = std::move(f);
         best_path = std::move(path);
         best_closest = closest;
       }
     }
     latents.push_back(std::move(best));
+    features.push_back(std::move(best_features));
     paths.push_back(std::move(best_path));
   }
-  return latents;
+  return features;
 }
 
 }  // namespace
+
+FeatureMatrix decode_features(const vae::VaeModel& vae, const std::vector<float>& latent, int rows,
+                              vae::VaeActs& acts, nn::FlopCounter* flops) {
+  vae::vae_decode(acts, latent.data(), &rows, vae.store, vae.vae, 1, rows, {}, flops);
+  vae::denormalise_features(acts.out.data(), rows, vae.stats);
+  FeatureMatrix features(rows, kFeatureDim);
+  std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
+  return features;
+}
+
+Motion person_from_features(const FeatureMatrix& features, double fps,
+                            const DecodeOptions& options) {
+  Motion motion = motion_from_features(features, CanonicalFrame{}, fps);
+  // the decoder's bones stretch by centimetres from frame to frame; on one rigid skeleton
+  // the feet that are cleaned below are the feet a retargeted humanoid can follow
+  if (options.foot_lock) motion = motion_rigidify(motion);
+  if (options.ground) motion_shift_z(motion, kRestToeHeight_m - motion_lowest_z(motion));
+  if (options.foot_lock)
+    lock_feet(motion, contacts_from_features(features), clean_contacts(options.ground));
+  return motion;
+}
 
 std::vector<Eigen::Vector2d> pelvis_path_xy(const Motion& person) {
   std::vector<Eigen::Vector2d> path(static_cast<size_t>(person.num_frames()));
@@ -101,20 +135,9 @@ Scene decode_people(const vae::VaeModel& vae, const std::vector<std::vector<floa
   vae::VaeActs& acts = workspace ? *workspace : local;
   // person by person: one person's activations stay in cache, where N at once would not
   Scene scene;
-  for (const std::vector<float>& z : latents) {
-    vae::vae_decode(acts, z.data(), &rows, vae.store, vae.vae, 1, rows, {}, flops);
-    vae::denormalise_features(acts.out.data(), rows, vae.stats);
-    FeatureMatrix features(rows, kFeatureDim);
-    std::copy_n(acts.out.data(), static_cast<size_t>(rows) * kFeatureDim, features.data());
-    Motion motion = motion_from_features(features, CanonicalFrame{}, vae.config.fps);
-    // the decoder's bones stretch by centimetres from frame to frame; on one rigid skeleton
-    // the feet that are cleaned below are the feet a retargeted humanoid can follow
-    if (options.foot_lock) motion = motion_rigidify(motion);
-    if (options.ground) motion_shift_z(motion, kRestToeHeight_m - motion_lowest_z(motion));
-    if (options.foot_lock)
-      lock_feet(motion, contacts_from_features(features), clean_contacts(options.ground));
-    scene.people.push_back(std::move(motion));
-  }
+  for (const std::vector<float>& z : latents)
+    scene.people.push_back(
+        person_from_features(decode_features(vae, z, rows, acts, flops), vae.config.fps, options));
   return scene;
 }
 
@@ -160,11 +183,12 @@ Scene Generator::generate(const GenerateOptions& o, GenerateStats* stats) const 
   nn::Rng rng(o.seed);
   nn::FlopCounter flops;
   flow::SamplerCounts counts;
-  const std::vector<std::vector<float>> latents =
+  const std::vector<FeatureMatrix> features =
       sample_placed_people(vae, flow::flow_nets(flows), condition, o.people, o.response_candidates,
-                           rows, o.budget, rng, &counts, &flops, &workspace_->decode);
-  Scene scene =
-      decode_people(vae, latents, rows, {o.ground, o.foot_lock}, &flops, &workspace_->decode);
+                           rows, o.budget, rng, &counts, &flops, workspace_->decode);
+  Scene scene;
+  for (const FeatureMatrix& f : features)
+    scene.people.push_back(person_from_features(f, vae.config.fps, {o.ground, o.foot_lock}));
   scene.texts = {o.text};
   scene.seed = o.seed;
   if (stats) {

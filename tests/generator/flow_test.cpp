@@ -104,6 +104,19 @@ TEST(SFlowPathsTest, BothPathsInputsAndTargets) {
   }
 }
 
+// The reaction path's start: C itself without noise (and nothing drawn), else C + sigma eps_a
+// with eps_a the stream's next normals.
+TEST(SFlowPathsTest, TheReactionStartIsTheContextPlusScaledNoise) {
+  const std::vector<float> C = {0.5f, -1.f, 2.f, 0.f};
+  nn::Rng rng(7), same(7);
+  EXPECT_EQ(reaction_start(C, 0.f, rng), C);
+  EXPECT_EQ(rng.normal(), same.normal());  // sigma 0 took nothing from the stream
+  nn::Rng a(9), b(9);
+  const std::vector<float> S = reaction_start(C, 0.5f, a);
+  const std::vector<float> eps_a = nn::normals(C.size(), b);
+  for (size_t i = 0; i < C.size(); ++i) EXPECT_FLOAT_EQ(S[i], C[i] + 0.5f * eps_a[i]);
+}
+
 // With the start noise (FlowConfig::response_start_noise) the reaction path runs from the start
 // S = C + sigma eps_a given; the context path is as before.
 TEST(SFlowPathsTest, TheReactionPathFromANoisyStart) {

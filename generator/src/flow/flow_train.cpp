@@ -87,12 +87,8 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
     const std::vector<float> eps = nn::normals(per, rng);
     const std::vector<float> w(W + b * per, W + (b + 1) * per);
     const std::vector<float> c(&context.context[b * per], &context.context[(b + 1) * per]);
-    std::vector<float> start = c;  // drawn only with noise: sigma 0 trains as before, draw for draw
-    if (start_noise > 0) {
-      const std::vector<float> eps_a = nn::normals(per, rng);
-      for (size_t i = 0; i < per; ++i) start[i] += start_noise * eps_a[i];
-    }
-    const SFlowExample ex = sflow_example(w, c, start, eps, P, R, t[b]);
+    const SFlowExample ex =
+        sflow_example(w, c, reaction_start(c, start_noise, rng), eps, P, R, t[b]);
     input.insert(input.end(), ex.input.begin(), ex.input.end());
     target_r.insert(target_r.end(), ex.target_r.begin(), ex.target_r.end());
     target_a.insert(target_a.end(), ex.target_a.begin(), ex.target_a.end());

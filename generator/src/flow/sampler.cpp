@@ -102,11 +102,7 @@ std::vector<float> sample_response(const FlowNets& nets, const TextCondition& te
   context_adapter_forward(adapter, z.data(), &M, 1, M, *nets.response_store, *nets.adapter, {}, flops);
   ++c.adapter_evaluations;
   const std::vector<float> eps = nn::normals(static_cast<size_t>(P) * R, rng);
-  std::vector<float> start = adapter.context;  // the reaction path's start (sflow_paths.h)
-  if (nets.response_start_noise > 0) {
-    const std::vector<float> eps_a = nn::normals(start.size(), rng);
-    for (size_t i = 0; i < start.size(); ++i) start[i] += nets.response_start_noise * eps_a[i];
-  }
+  const std::vector<float> start = reaction_start(adapter.context, nets.response_start_noise, rng);
   GuidedField field{*nets.response_store,
                     *nets.response,
                     text.response,

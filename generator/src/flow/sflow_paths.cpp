@@ -23,6 +23,15 @@ ChannelHalves split_channels(const std::vector<float>& x, int P, int R) {
   return h;
 }
 
+std::vector<float> reaction_start(const std::vector<float>& C, float sigma, nn::Rng& rng) {
+  std::vector<float> start = C;
+  if (sigma > 0) {
+    const std::vector<float> eps_a = nn::normals(C.size(), rng);
+    for (size_t i = 0; i < start.size(); ++i) start[i] += sigma * eps_a[i];
+  }
+  return start;
+}
+
 SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>& C,
                            const std::vector<float>& start, const std::vector<float>& eps, int P,
                            int R, double t) {

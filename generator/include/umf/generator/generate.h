@@ -121,6 +121,16 @@ std::vector<Eigen::Vector2d> pelvis_path_xy(const Motion& person);
 double closest_approach(const std::vector<Eigen::Vector2d>& person,
                         const std::vector<std::vector<Eigen::Vector2d>>& others);
 
+// One latent (P, R) -> its person's features (rows, kFeatureDim), denormalised, through `acts`
+// (reused between calls: its buffers are then already sized).
+FeatureMatrix decode_features(const vae::VaeModel& vae, const std::vector<float>& latent, int rows,
+                              vae::VaeActs& acts, nn::FlopCounter* flops = nullptr);
+
+// Decoded features -> the person's joints in W at `fps`, grounded and with the feet locked as
+// `options` say (decode_people's second half).
+Motion person_from_features(const FeatureMatrix& features, double fps,
+                            const DecodeOptions& options);
+
 // The latents -> the scene (people's joints in W at the VAE's frame rate), `rows` feature rows
 // each (rows + 1 frames), grounded and with the feet locked as `options` say.
 // One person at a time through `workspace` (reused between calls when given: its buffers are

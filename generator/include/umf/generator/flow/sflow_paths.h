@@ -17,6 +17,8 @@
 
 #include <vector>
 
+#include "umf/generator/nn/rng.h"
+
 namespace umf::flow {
 
 struct SFlowExample {
@@ -25,7 +27,12 @@ struct SFlowExample {
   std::vector<float> target_a;  // (P, R) W - C
   double t = 0;
 };
-// start: the reaction path's start S (C itself for the paper's noise-free path).
+// The reaction path's start S = C + sigma eps_a: C itself for sigma 0 (no draw from rng, so a
+// noise-free run draws exactly what it did before the option), else eps_a ~ N(0, I) from rng.
+// Training and sampling both start here.
+std::vector<float> reaction_start(const std::vector<float>& C, float sigma, nn::Rng& rng);
+
+// start: the reaction path's start S (reaction_start).
 SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>& C,
                            const std::vector<float>& start, const std::vector<float>& eps, int P,
                            int R, double t);
