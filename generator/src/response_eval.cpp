@@ -41,13 +41,14 @@ ResponseEvalFigures evaluate_responses(const vae::VaeModel& vae, const flow::Flo
   ResponseEvalFigures f;
   double squared = 0;
   std::vector<double> sum(PR, 0.0), sum_squares(PR, 0.0);  // of the true responders
+  const flow::ResponseOrder order = flows.config.response_order;
   for (const flow::LatentWindow& w : set.windows) {
-    if (w.persons < 2) continue;
+    if (!flow::response_window(w, order)) continue;
     const std::string caption = window_caption(set.captions[w.clip], options.caption_contains);
     if (caption.empty()) continue;
     ++f.windows;
-    std::vector<std::vector<float>> people;
-    for (int n = 0; n < w.persons; ++n)
+    std::vector<std::vector<float>> people;  // in the order S-Flow was trained on
+    for (int n : flow::response_persons(w, order, nullptr))
       people.emplace_back(w.z.begin() + n * PR, w.z.begin() + (n + 1) * PR);
     const auto data_paths = decoded_paths(vae, people, set.frames);
     const flow::TextCondition text = flow::encode_condition(flows, vocab, caption);

@@ -106,6 +106,18 @@ TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("response_start_noise"),
             std::string::npos);
   j = flow_config_json(c);
+  j.erase("response_order");  // optional: the paper's random order
+  EXPECT_EQ(flow_config_from_json(j, "f.json").response_order, ResponseOrder::kRandom);
+  j["response_order"] = "spatial";
+  const FlowConfig spatial = flow_config_from_json(j, "f.json");
+  EXPECT_EQ(spatial.response_order, ResponseOrder::kSpatial);
+  EXPECT_EQ(flow_config_from_json(flow_config_json(spatial), "f.json"), spatial);
+  EXPECT_TRUE(same_flow_network(spatial, c));
+  EXPECT_NE(flow_config_summary(spatial).find("spatial order"), std::string::npos);
+  j["response_order"] = "sorted";
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("response_order 'sorted'"),
+            std::string::npos);
+  j = flow_config_json(c);
   j.erase("shared_backbone");  // optional: two backbones
   EXPECT_FALSE(flow_config_from_json(j, "f.json").shared_backbone);
   j["shared_backbone"] = true;

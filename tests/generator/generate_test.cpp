@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "../common/test_paths.h"
 #include "ema_check.h"
@@ -310,6 +311,51 @@ TEST(GenerateTest, ShortClipsAreHeldAtTheirLastFrameWhenAsked) {
   for (const float z : held.windows.back().z) ASSERT_TRUE(std::isfinite(z));
 }
 
+// Three walkers side by side, 1 m apart (scene order: right, middle, left): of the three windows
+// (one per leader) only the leftmost person's is a leader in S-Flow's spatial order, and its
+// others follow nearest first; in the mirror image the line's leftmost is the other end.
+TEST(GenerateTest, ALineOfWalkersIsLedByItsLeftmostInTheSpatialOrder) {
+  const ToyModel& m = toy_model();
+  const fs::path corpus = test::scratch_dir() / "line_corpus";
+  Scene line = walk_clip();
+  const Motion walker = line.people[0];
+  line.people.clear();
+  for (const float y_m : {-1.f, 0.f, 1.f}) {  // +Y: the walkers' left
+    Motion moved = walker;
+    for (size_t i = 1; i < moved.p_W.size(); i += 3) moved.p_W[i] += y_m;
+    line.people.push_back(moved);
+  }
+  line.texts = {"three people walk side by side"};
+  data::corpus_write_clip(corpus, "line", line, nullptr);
+  data::corpus_append_split(corpus, "train", {"line"});
+  const flow::LatentSet set = flow::encode_latent_set(m.vae, corpus, "train", true);
+  ASSERT_EQ(set.windows.size(), 6u);  // one start, three leaders, the clip and its mirror image
+  // window k leads with scene person k, the others after it in scene order
+  const std::vector<bool> leaders = {false, false, true, true, false, false};
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(set.windows[k].spatial_leader, leaders[k]) << k;
+  // from the left end (scene 2): the middle (scene 1, window person 2), then the right end
+  EXPECT_EQ(set.windows[2].spatial_order, (std::vector<int>{2, 1}));
+  // mirrored, from scene person 0: the middle (window person 1), then scene person 2
+  EXPECT_EQ(set.windows[3].spatial_order, (std::vector<int>{1, 2}));
+
+  // what S-Flow trains on: in the spatial order the leaders' windows only, so ordered; in the
+  // random order every window, the others in the window's order or shuffled
+  using flow::ResponseOrder;
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(flow::response_window(set.windows[k], ResponseOrder::kSpatial), leaders[k]) << k;
+    EXPECT_TRUE(flow::response_window(set.windows[k], ResponseOrder::kRandom)) << k;
+  }
+  EXPECT_EQ(flow::response_persons(set.windows[2], ResponseOrder::kSpatial, nullptr),
+            (std::vector<int>{0, 2, 1}));
+  EXPECT_EQ(flow::response_persons(set.windows[2], ResponseOrder::kRandom, nullptr),
+            (std::vector<int>{0, 1, 2}));
+  nn::Rng rng(1);
+  std::set<std::vector<int>> shuffled;
+  for (int i = 0; i < 20; ++i)
+    shuffled.insert(flow::response_persons(set.windows[2], ResponseOrder::kRandom, &rng));
+  EXPECT_EQ(shuffled, (std::set<std::vector<int>>{{0, 1, 2}, {0, 2, 1}}));
+}
+
 // P-Flow training on the toy model's corpus and VAE, for `epochs`.
 // Every weight of a store, in order.
 std::vector<float> values_of(const nn::ParamStore& store) {
@@ -506,6 +552,34 @@ TEST(GenerateTest, SharedBackboneTrainsBothFlowsAndGenerates) {
     for (int64_t t = 0; t < m.num_frames(); ++t)
       ASSERT_TRUE(m.joint_d(t, 0).allFinite()) << t;
   EXPECT_EQ(generate_scene(vae, after, vocab, g).people[2].p_W, s.people[2].p_W);
+}
+
+// An S-Flow trained in the spatial order keeps it in its file, and is evaluated on its leaders'
+// windows only (those it trained on), where a random-order one is evaluated on every window.
+TEST(GenerateTest, ASpatialOrderSFlowTrainsAndIsEvaluatedOnItsLeadersWindows) {
+  const fs::path dir = test::scratch_dir();
+  flow::FlowTrainOptions o = small_multi_person_setup(dir);
+  o.config.response_order = flow::ResponseOrder::kSpatial;
+  ASSERT_TRUE(train_both_flows(o, dir));
+  const flow::FlowModel flows = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_EQ(flows.config.response_order, flow::ResponseOrder::kSpatial);
+  const vae::VaeModel vae = vae::load_vae_model(o.vae);
+  const text::Vocab vocab = text::Vocab::load(o.vocab);
+  const flow::LatentSet set = flow::encode_latent_set(vae, o.data, "train", false);
+  int multi = 0, leading = 0;
+  for (const flow::LatentWindow& w : set.windows) {
+    multi += w.persons >= 2;
+    leading += w.persons >= 2 && w.spatial_leader;
+  }
+  ASSERT_GT(leading, 0);
+  ASSERT_LT(leading, multi) << "the small corpus has no group with a person off to one side";
+  ResponseEvalOptions options;
+  options.budget.response_steps = 2;
+  options.max_responders = 1;
+  EXPECT_EQ(evaluate_responses(vae, flows, vocab, set, options).windows, leading);
+  flow::FlowModel random = flow::load_flow_model(o.out / "flows.safetensors");
+  random.config.response_order = flow::ResponseOrder::kRandom;
+  EXPECT_EQ(evaluate_responses(vae, random, vocab, set, options).windows, multi);
 }
 
 // An S-Flow trained from a noisy reaction start (FlowConfig::response_start_noise) keeps it in

@@ -87,11 +87,15 @@ SamplingDefaults sampling_from_json(const json& j, const std::string& where) {
 
 }  // namespace
 
+const char* response_order_name(ResponseOrder order) {
+  return order == ResponseOrder::kSpatial ? "spatial" : "random";
+}
+
 FlowConfig flow_config_from_json(const json& j, const std::string& where) {
-  const JsonReader r(
-      j, where,
-      {"name", "stages", "prior_text", "response_text", "prior", "response", "shared_backbone",
-       "adapter", "lambda_recon", "response_start_noise", "max_people", "train", "sampling"});
+  const JsonReader r(j, where,
+                     {"name", "stages", "prior_text", "response_text", "prior", "response",
+                      "shared_backbone", "adapter", "lambda_recon", "response_start_noise",
+                      "response_order", "max_people", "train", "sampling"});
   FlowConfig c;
   if (r.has("name")) c.name = r.text("name");
   c.stages = r.integer("stages", 1, 8);
@@ -107,6 +111,13 @@ FlowConfig flow_config_from_json(const json& j, const std::string& where) {
   c.lambda_recon = r.number("lambda_recon", 0, 1e6);
   if (r.has("response_start_noise"))
     c.response_start_noise = r.number("response_start_noise", 0, 100);
+  if (r.has("response_order")) {
+    const std::string order = r.text("response_order");
+    if (order == "spatial")
+      c.response_order = ResponseOrder::kSpatial;
+    else if (order != "random")
+      fail(where, "response_order '" + order + "' is neither 'random' nor 'spatial'");
+  }
   c.max_people = r.integer("max_people", 2, 1024);
   c.train = train_from_json(r.at("train"), where + ": train");
   c.sampling = sampling_from_json(r.at("sampling"), where + ": sampling");
@@ -127,6 +138,7 @@ json flow_config_json(const FlowConfig& c) {
           {"adapter", c.context_adapter ? transformer_json(c.adapter) : json(nullptr)},
           {"lambda_recon", c.lambda_recon},
           {"response_start_noise", c.response_start_noise},
+          {"response_order", response_order_name(c.response_order)},
           {"max_people", c.max_people},
           {"train",
            {{"batch", c.train.batch},
@@ -159,6 +171,7 @@ bool same_flow_network(const FlowConfig& a, const FlowConfig& b) {
   network.train = b.train;
   network.sampling = b.sampling;
   network.response_start_noise = b.response_start_noise;  // how S-Flow is trained, not its size
+  network.response_order = b.response_order;
   return network == b;
 }
 
@@ -173,6 +186,8 @@ std::string flow_config_summary(const FlowConfig& c) {
          (c.response_start_noise > 0
               ? "; reaction start noise " + number_text(c.response_start_noise)
               : std::string()) +
+         (c.response_order == ResponseOrder::kSpatial ? "; responders in spatial order"
+                                                      : std::string()) +
          ")";
 }
 

@@ -3,14 +3,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "umf/generator/data/dataset.h"
+#include "umf/generator/flow/response_order.h"
 #include "umf/generator/vae/vae.h"
 #include "umf/generator/vae/vae_train.h"
 #include "umf/motion/error.h"
 
 namespace umf::flow {
 namespace {
+
+// A person's pelvis on the floor (x, z) at `row`, in `frame`.
+Eigen::Vector2d pelvis_at(const FeatureMatrix& person, int64_t row, const vae::WindowFrame& frame) {
+  std::vector<float> r(person.row(row).data(), person.row(row).data() + kFeatureDim);
+  vae::to_window_frame(r.data(), 1, frame);
+  return {r[kFeaturePosOffset], r[kFeaturePosOffset + 2]};
+}
 
 // Every window of one clip (all persons' features in one canonical frame), once per leader.
 void add_windows(LatentSet& set, const vae::VaeModel& vae, const std::vector<FeatureMatrix>& persons,
@@ -20,6 +29,7 @@ void add_windows(LatentSet& set, const vae::VaeModel& vae, const std::vector<Fea
   vae::VaeActs acts;
   const std::vector<int> lengths(n, T);
   for (int64_t start = 0; start + T <= persons[0].rows(); start += T / 2) {
+    std::vector<double> scores;
     for (int leader = 0; leader < n; ++leader) {
       std::vector<const FeatureMatrix*> seqs = {&persons[leader]};
       for (int p = 0; p < n; ++p)
@@ -33,8 +43,16 @@ void add_windows(LatentSet& set, const vae::VaeModel& vae, const std::vector<Fea
       w.clip = clip;
       w.persons = n;
       w.z.assign(acts.mu.begin(), acts.mu.begin() + static_cast<size_t>(n) * P * R);
+      // in the window's person order: the leader, then the others
+      std::vector<Eigen::Vector2d> p_L;
+      for (const FeatureMatrix* m : seqs) p_L.push_back(pelvis_at(*m, start, frames[0]));
+      scores.push_back(leader_score(p_L));
+      w.spatial_order = spatial_order(p_L);
       set.windows.push_back(std::move(w));
     }
+    const std::vector<bool> leaders = spatial_leaders(scores);
+    for (int leader = 0; leader < n; ++leader)
+      set.windows.end()[leader - n].spatial_leader = leaders[leader];
   }
 }
 
@@ -52,6 +70,21 @@ Scene held_to(const Scene& clip, int64_t frames) {
 }
 
 }  // namespace
+
+bool response_window(const LatentWindow& w, ResponseOrder order) {
+  return w.persons >= 2 && (order != ResponseOrder::kSpatial || w.spatial_leader);
+}
+
+std::vector<int> response_persons(const LatentWindow& w, ResponseOrder order, nn::Rng* rng) {
+  std::vector<int> persons(w.persons);
+  std::iota(persons.begin(), persons.end(), 0);
+  if (order == ResponseOrder::kSpatial)
+    std::copy(w.spatial_order.begin(), w.spatial_order.end(), persons.begin() + 1);
+  else if (rng)
+    for (int i = w.persons - 1; i > 1; --i)
+      std::swap(persons[i], persons[1 + rng->below(static_cast<uint64_t>(i))]);
+  return persons;
+}
 
 LatentSet encode_latent_set(const vae::VaeModel& vae, const std::filesystem::path& root,
                             const std::string& split, bool with_mirrored, bool hold_short) {

@@ -79,7 +79,9 @@ class StageLoss {
   std::vector<size_t> items(const LatentSet& set) const {
     std::vector<size_t> out;
     for (size_t i = 0; i < set.windows.size(); ++i)
-      if (stage_ == FlowStage::kPrior || set.windows[i].persons >= 2) out.push_back(i);
+      if (stage_ == FlowStage::kPrior ||
+          response_window(set.windows[i], model_.config.response_order))
+        out.push_back(i);
     return out;
   }
 
@@ -124,17 +126,14 @@ class StageLoss {
                     nn::RunMode mode, float drop) {
     const size_t PR = static_cast<size_t>(set.P) * set.R;
     const int B = static_cast<int>(batch.size());
-    // each sample: the leader, the others in a random order, responder m in 1..n-1
+    // each sample: the leader, the others in a random (or the spatial) order, responder m in
+    // 1..n-1
     std::vector<std::vector<int>> orders(B);
     std::vector<int> persons(B);
     int M = 1;
     for (int b = 0; b < B; ++b) {
       const LatentWindow& w = set.windows[batch[b]];
-      std::vector<int>& order = orders[b];
-      order.resize(w.persons);
-      std::iota(order.begin(), order.end(), 0);
-      for (int i = w.persons - 1; i > 1; --i)
-        std::swap(order[i], order[1 + rng.below(static_cast<uint64_t>(i))]);
+      orders[b] = response_persons(w, model_.config.response_order, &rng);
       persons[b] = 1 + static_cast<int>(rng.below(static_cast<uint64_t>(w.persons - 1)));
       M = std::max(M, persons[b]);
     }
@@ -201,9 +200,10 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   if (m.trained == "none") fail(where, "holds no trained P-Flow (train pflow first)");
   if (m.vae_fingerprint != vae_id)
     fail(where, "was trained on the latents of another VAE than " + o.vae.string());
-  FlowConfig kept = m.config;  // S-Flow's own epochs and start noise are this run's to choose
+  FlowConfig kept = m.config;  // S-Flow's own epochs, start noise and order are this run's
   kept.train.response_epochs = o.config.train.response_epochs;
   kept.response_start_noise = o.config.response_start_noise;
+  kept.response_order = o.config.response_order;
   if (!(kept == o.config))
     fail(where, "holds the flows " + flow_config_summary(m.config) + ", not the config given (" +
                     flow_config_summary(o.config) + ")");

@@ -56,6 +56,9 @@ struct SamplingDefaults {
   bool operator==(const SamplingDefaults&) const = default;
 };
 
+enum class ResponseOrder { kRandom, kSpatial };
+const char* response_order_name(ResponseOrder order);
+
 struct FlowConfig {
   std::string name = "umf-small";
   int stages = 2;                // K pyramid stages over the latent token grid (1: no pyramid)
@@ -69,6 +72,10 @@ struct FlowConfig {
   // sigma of the noise on S-Flow's reaction-path start, C + sigma eps_a (sflow_paths.h; JSON:
   // optional, default 0, the paper's noise-free start)
   float response_start_noise = 0.f;
+  // the order S-Flow's training gives a window's persons (JSON: optional, "random" by default):
+  // random, the paper's (every person a leader, the others shuffled); spatial (response_order.h:
+  // leaders with nobody to their left or behind, the others nearest first)
+  ResponseOrder response_order = ResponseOrder::kRandom;
   int max_people = 16;           // persons per scene the sampler is sized for (>= 2)
   FlowTrainConfig train;
   SamplingDefaults sampling;

@@ -7,13 +7,16 @@
 // row (vae_train.h, window_frame), the leader first and the others in scene order after it. So a
 // P-Flow sample is always a person at the origin facing +Z, as the sampler's first person is, and
 // the persons after it are placed relative to it as in the data. Latents are the posterior means.
-// Mirrored clips (with mirrored captions) are added when asked.
+// Mirrored clips (with mirrored captions) are added when asked. Every window also carries S-Flow's
+// spatial order of its persons (response_order.h), used where the flows' config asks for it.
 #pragma once
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "umf/generator/flow/flow_config.h"
+#include "umf/generator/nn/rng.h"
 #include "umf/generator/vae/vae_model.h"
 
 namespace umf::flow {
@@ -22,6 +25,10 @@ struct LatentWindow {
   size_t clip = 0;       // index into LatentSet::captions
   int persons = 1;       // n: the leader, then n - 1 others
   std::vector<float> z;  // (n, P, R)
+  // S-Flow's spatial order (response_order.h), from the persons' pelvis at the window's first row
+  // in the leader's frame: whether this choice of leader is one, and the others in that order
+  bool spatial_leader = true;
+  std::vector<int> spatial_order;  // (n - 1) indices into the persons, 1..n-1
 };
 
 struct LatentSet {
@@ -33,6 +40,13 @@ struct LatentSet {
   int64_t short_clips = 0;  // clips shorter than one window, left out
   int64_t held_clips = 0;   // clips shorter than one window, held at their last frame to fill it
 };
+
+// Whether S-Flow trains on (and is evaluated on) window w under `order`: a window of two or more
+// persons, and with the spatial order one of its leaders.
+bool response_window(const LatentWindow& w, ResponseOrder order);
+// The window's persons in the order S-Flow sees them, the leader first: spatial, the window's
+// spatial_order; random, the others shuffled by rng, or in the window's order when rng is null.
+std::vector<int> response_persons(const LatentWindow& w, ResponseOrder order, nn::Rng* rng);
 
 // With hold_short, a clip shorter than one window but at least half of one is extended by
 // repeating its last frame (every person standing as it ended: a bow, a wave, a jump that ends
