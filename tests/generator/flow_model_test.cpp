@@ -114,6 +114,17 @@ TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   EXPECT_EQ(flow_config_from_json(flow_config_json(spatial), "f.json"), spatial);
   EXPECT_TRUE(same_flow_network(spatial, c));
   EXPECT_NE(flow_config_summary(spatial).find("spatial order"), std::string::npos);
+  j["response_time_exponent"] = 2;
+  const FlowConfig early = flow_config_from_json(j, "f.json");
+  EXPECT_EQ(early.response_time_exponent, 2.f);
+  EXPECT_TRUE(same_flow_network(early, c));
+  EXPECT_NE(flow_config_summary(early).find("S-Flow times u^2"), std::string::npos);
+  j.erase("response_time_exponent");  // optional: the paper's uniform times
+  EXPECT_EQ(flow_config_from_json(j, "f.json").response_time_exponent, 1.f);
+  j["response_time_exponent"] = 0.5;  // would put the times towards 1, not 0
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("response_time_exponent"),
+            std::string::npos);
+  j.erase("response_time_exponent");
   j["response_order"] = "sorted";
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("response_order 'sorted'"),
             std::string::npos);

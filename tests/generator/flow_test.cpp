@@ -117,6 +117,24 @@ TEST(SFlowPathsTest, TheReactionStartIsTheContextPlusScaledNoise) {
   for (size_t i = 0; i < C.size(); ++i) EXPECT_FLOAT_EQ(S[i], C[i] + 0.5f * eps_a[i]);
 }
 
+// S-Flow's training times: exponent 1 is the uniform draw itself (the paper's, and the stream as
+// before the option); exponent k is u^k, of mean 1 / (k + 1), P(t < 0.05) = 0.05^(1/k).
+TEST(SFlowPathsTest, TrainingTimesAreAPowerOfAUniformDraw) {
+  nn::Rng rng(3), same(3);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(sflow_time(rng, 1.f), same.uniform());
+  for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(sflow_time(rng, 2.f), std::pow(same.uniform(), 2));
+  const int n = 20000;
+  double sum = 0, early = 0;
+  for (int i = 0; i < n; ++i) {
+    const double t = sflow_time(rng, 2.f);
+    ASSERT_TRUE(t >= 0 && t <= 1) << t;
+    sum += t;
+    early += t < 0.05;
+  }
+  EXPECT_NEAR(sum / n, 1.0 / 3, 0.01);
+  EXPECT_NEAR(early / n, std::sqrt(0.05), 0.01);
+}
+
 // With the start noise (FlowConfig::response_start_noise) the reaction path runs from the start
 // S = C + sigma eps_a given; the context path is as before.
 TEST(SFlowPathsTest, TheReactionPathFromANoisyStart) {

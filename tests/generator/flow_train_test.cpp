@@ -37,11 +37,11 @@ double prior_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dte
 }
 
 double response_loss_with(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext,
-                          float start_noise) {
+                          float start_noise, float time_exponent = 1.f) {
   nn::Rng rng(seed);
   return response_loss_and_grad(m.store, m.response, m.adapter, b.z.data(), b.previous.data(),
-                                b.persons.data(), B, M, b.text.data(), 0.5f, start_noise, rng,
-                                dtext, {})
+                                b.persons.data(), B, M, b.text.data(),
+                                {0.5f, start_noise, time_exponent}, rng, dtext, {})
       .total;
 }
 
@@ -52,6 +52,11 @@ double response_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& 
 // the reaction path from C + sigma eps_a (sflow_paths.h)
 double noisy_start_response_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
   return response_loss_with(m, b, seed, dtext, 0.7f);
+}
+
+// times u^3 (sflow_paths.h, sflow_time)
+double early_times_response_loss(TinyModel& m, Batch& b, uint64_t seed, std::vector<float>& dtext) {
+  return response_loss_with(m, b, seed, dtext, 0.f, 3.f);
 }
 
 void check_gradients(TinyModel& m, Batch& b,
@@ -146,6 +151,19 @@ TEST(FlowTrainTest, ResponseWithANoisyStartTrains) {
   const double before = noisy_start_response_loss(m, b, 99, dtext);
   adam_steps(m, b, noisy_start_response_loss);
   EXPECT_LT(noisy_start_response_loss(m, b, 99, dtext), 0.7 * before);
+}
+
+// Training times drawn as u^k (FlowConfig::response_time_exponent) move the loss, keep its
+// gradients right, and steps still lower it.
+TEST(FlowTrainTest, ResponseWithEarlyTimesTrains) {
+  TinyModel m;
+  Batch b;
+  check_gradients(m, b, early_times_response_loss, "S-Flow at times u^3");
+  std::vector<float> dtext;
+  EXPECT_NE(early_times_response_loss(m, b, 99, dtext), response_loss(m, b, 99, dtext));
+  const double before = early_times_response_loss(m, b, 99, dtext);
+  adam_steps(m, b, early_times_response_loss);
+  EXPECT_LT(early_times_response_loss(m, b, 99, dtext), 0.7 * before);
 }
 
 // The shared-backbone ablation trains both losses at once: every backbone tensor's gradient is

@@ -92,10 +92,11 @@ const char* response_order_name(ResponseOrder order) {
 }
 
 FlowConfig flow_config_from_json(const json& j, const std::string& where) {
-  const JsonReader r(j, where,
-                     {"name", "stages", "prior_text", "response_text", "prior", "response",
-                      "shared_backbone", "adapter", "lambda_recon", "response_start_noise",
-                      "response_order", "max_people", "train", "sampling"});
+  const JsonReader r(
+      j, where,
+      {"name", "stages", "prior_text", "response_text", "prior", "response", "shared_backbone",
+       "adapter", "lambda_recon", "response_start_noise", "response_order",
+       "response_time_exponent", "max_people", "train", "sampling"});
   FlowConfig c;
   if (r.has("name")) c.name = r.text("name");
   c.stages = r.integer("stages", 1, 8);
@@ -111,6 +112,8 @@ FlowConfig flow_config_from_json(const json& j, const std::string& where) {
   c.lambda_recon = r.number("lambda_recon", 0, 1e6);
   if (r.has("response_start_noise"))
     c.response_start_noise = r.number("response_start_noise", 0, 100);
+  if (r.has("response_time_exponent"))
+    c.response_time_exponent = r.number("response_time_exponent", 1, 10);
   if (r.has("response_order")) {
     const std::string order = r.text("response_order");
     if (order == "spatial")
@@ -139,6 +142,7 @@ json flow_config_json(const FlowConfig& c) {
           {"lambda_recon", c.lambda_recon},
           {"response_start_noise", c.response_start_noise},
           {"response_order", response_order_name(c.response_order)},
+          {"response_time_exponent", c.response_time_exponent},
           {"max_people", c.max_people},
           {"train",
            {{"batch", c.train.batch},
@@ -172,6 +176,7 @@ bool same_flow_network(const FlowConfig& a, const FlowConfig& b) {
   network.sampling = b.sampling;
   network.response_start_noise = b.response_start_noise;  // how S-Flow is trained, not its size
   network.response_order = b.response_order;
+  network.response_time_exponent = b.response_time_exponent;
   return network == b;
 }
 
@@ -188,6 +193,9 @@ std::string flow_config_summary(const FlowConfig& c) {
               : std::string()) +
          (c.response_order == ResponseOrder::kSpatial ? "; responders in spatial order"
                                                       : std::string()) +
+         (c.response_time_exponent != 1.f
+              ? "; S-Flow times u^" + number_text(c.response_time_exponent)
+              : std::string()) +
          ")";
 }
 

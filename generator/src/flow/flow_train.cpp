@@ -72,7 +72,7 @@ double prior_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
 ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
                                     const ContextAdapter& adapter, const float* W,
                                     const float* previous, const int* persons, int B, int M,
-                                    const float* text, float lambda_recon, float start_noise,
+                                    const float* text, const ResponsePathOptions& paths,
                                     nn::Rng& rng, std::vector<float>& dtext, nn::RunMode mode) {
   const int P = net.dims.latent_tokens, R = net.dims.latent_dim, E = net.dims.text_width;
   const int side = latent_grid_side(P);
@@ -83,12 +83,12 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
 
   std::vector<float> input, target_r, target_a, t(B);
   for (int b = 0; b < B; ++b) {
-    t[b] = rng.uniform();
+    t[b] = sflow_time(rng, paths.time_exponent);
     const std::vector<float> eps = nn::normals(per, rng);
     const std::vector<float> w(W + b * per, W + (b + 1) * per);
     const std::vector<float> c(&context.context[b * per], &context.context[(b + 1) * per]);
     const SFlowExample ex =
-        sflow_example(w, c, reaction_start(c, start_noise, rng), eps, P, R, t[b]);
+        sflow_example(w, c, reaction_start(c, paths.start_noise, rng), eps, P, R, t[b]);
     input.insert(input.end(), ex.input.begin(), ex.input.end());
     target_r.insert(target_r.end(), ex.target_r.begin(), ex.target_r.end());
     target_a.insert(target_a.end(), ex.target_a.begin(), ex.target_a.end());
@@ -106,9 +106,9 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
     loss.reaction += ea * ea / static_cast<double>(n);
     loss.context += er * er / static_cast<double>(n);
     dv_a[i] = static_cast<float>(2 * ea / static_cast<double>(n));
-    dv_r[i] = static_cast<float>(lambda_recon * 2 * er / static_cast<double>(n));
+    dv_r[i] = static_cast<float>(paths.lambda_recon * 2 * er / static_cast<double>(n));
   }
-  loss.total = loss.reaction + lambda_recon * loss.context;
+  loss.total = loss.reaction + paths.lambda_recon * loss.context;
 
   const std::vector<float> dv = concat_channels(dv_r, dv_a, N, R);
   dtext.assign(rows(B, E), 0.f);

@@ -23,6 +23,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 constexpr uint64_t kEpochStream = 11, kStepStream = 12, kValStream = 13;
 
+ResponsePathOptions response_paths(const FlowConfig& c) {
+  return {c.lambda_recon, c.response_start_noise, c.response_time_exponent};
+}
+
 // One sample's condition: a caption of its clip, or "" (dropped, or the clip has none).
 std::string draw_caption(const LatentSet& set, const LatentWindow& w, float drop, nn::Rng& rng) {
   const std::vector<std::string>& captions = set.captions[w.clip];
@@ -151,10 +155,9 @@ class StageLoss {
     nn::ParamStore& store = response_store(model_);
     text_.forward(vocab_, texts, store, s.text, mode);
     std::vector<float> dtext;
-    const ResponseLoss r =
-        response_loss_and_grad(store, s.net, s.adapter, W.data(), previous.data(), persons.data(),
-                               B, M, text_.pooled.data(), model_.config.lambda_recon,
-                               model_.config.response_start_noise, rng, dtext, mode);
+    const ResponseLoss r = response_loss_and_grad(
+        store, s.net, s.adapter, W.data(), previous.data(), persons.data(), B, M,
+        text_.pooled.data(), response_paths(model_.config), rng, dtext, mode);
     text_.backward(store, s.text, dtext);
     return {r.total, r.reaction, r.context};
   }
@@ -200,10 +203,11 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   if (m.trained == "none") fail(where, "holds no trained P-Flow (train pflow first)");
   if (m.vae_fingerprint != vae_id)
     fail(where, "was trained on the latents of another VAE than " + o.vae.string());
-  FlowConfig kept = m.config;  // S-Flow's own epochs, start noise and order are this run's
+  FlowConfig kept = m.config;  // S-Flow's own epochs and path settings are this run's
   kept.train.response_epochs = o.config.train.response_epochs;
   kept.response_start_noise = o.config.response_start_noise;
   kept.response_order = o.config.response_order;
+  kept.response_time_exponent = o.config.response_time_exponent;
   if (!(kept == o.config))
     fail(where, "holds the flows " + flow_config_summary(m.config) + ", not the config given (" +
                     flow_config_summary(o.config) + ")");

@@ -4,8 +4,14 @@
 #include "umf/generator/nn/ops.h"
 
 #include <cassert>
+#include <cmath>
 
 namespace umf::flow {
+
+double sflow_time(nn::Rng& rng, float exponent) {
+  const double u = rng.uniform();
+  return exponent == 1.f ? u : std::pow(u, static_cast<double>(exponent));
+}
 
 std::vector<float> concat_channels(const std::vector<float>& a, const std::vector<float>& b, int P,
                                    int R) {

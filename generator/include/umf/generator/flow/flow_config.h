@@ -76,6 +76,9 @@ struct FlowConfig {
   // random, the paper's (every person a leader, the others shuffled); spatial (response_order.h:
   // leaders with nobody to their left or behind, the others nearest first)
   ResponseOrder response_order = ResponseOrder::kRandom;
+  // S-Flow's training times t = u^k (sflow_paths.h, sflow_time; JSON: optional, default 1, the
+  // paper's uniform t)
+  float response_time_exponent = 1.f;
   int max_people = 16;           // persons per scene the sampler is sized for (>= 2)
   FlowTrainConfig train;
   SamplingDefaults sampling;

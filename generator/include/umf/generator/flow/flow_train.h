@@ -33,12 +33,18 @@ struct ResponseLoss {
   double total = 0, reaction = 0, context = 0;  // total = reaction + lambda * context
 };
 
-// W: (B, P, R) responders' latents, previous: (B, M, P, R) with persons (B) valid slots each;
-// start_noise: the reaction path's start noise sigma (sflow_paths.h; 0: the paper's C).
+// How S-Flow's two paths are trained (FlowConfig's fields of the same names).
+struct ResponsePathOptions {
+  float lambda_recon = 1.f;   // the context path's weight
+  float start_noise = 0.f;    // the reaction path's start noise sigma (sflow_paths.h; 0: C)
+  float time_exponent = 1.f;  // t = u^k, u ~ U(0, 1) (sflow_paths.h, sflow_time; 1: uniform)
+};
+
+// W: (B, P, R) responders' latents, previous: (B, M, P, R) with persons (B) valid slots each.
 ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
                                     const ContextAdapter& adapter, const float* W,
                                     const float* previous, const int* persons, int B, int M,
-                                    const float* text, float lambda_recon, float start_noise,
+                                    const float* text, const ResponsePathOptions& paths,
                                     nn::Rng& rng, std::vector<float>& dtext, nn::RunMode mode);
 
 }  // namespace umf::flow

@@ -32,6 +32,14 @@ struct SFlowExample {
 // Training and sampling both start here.
 std::vector<float> reaction_start(const std::vector<float>& C, float sigma, nn::Rng& rng);
 
+// The time of one training example, t = u^k with u ~ U(0, 1) (one draw from rng; k = 1: the
+// paper's uniform t). Why k > 1 (FlowConfig::response_time_exponent): the sampler's first steps
+// from the start C decide where a responder goes, and that is where the context matters; later on
+// the path the responder is already in x_a. With uniform t few examples are near t = 0, and
+// S-Flow learned the mean responder whatever the context (docs/BENCHMARKS.md, "S-Flow's
+// placement"); u^2 puts 22 % of them below t = 0.05 (uniform: 5 %).
+double sflow_time(nn::Rng& rng, float exponent);
+
 // start: the reaction path's start S (reaction_start).
 SFlowExample sflow_example(const std::vector<float>& W, const std::vector<float>& C,
                            const std::vector<float>& start, const std::vector<float>& eps, int P,
