@@ -41,11 +41,14 @@ struct TinyFlowModel {
   PyramidSchedule schedule = flow::pyramid_schedule(4, 2);
   // adapter_layers 0: no Context Adapter (the ablation); shared_backbone: S-Flow runs on
   // P-Flow's backbone (the other ablation)
+  // context_input: S-Flow takes the context as a third input half
   explicit TinyFlowModel(bool with_grads, int R = 4, int E = 8, int adapter_layers = 2,
-                         bool shared_backbone = false) {
+                         bool shared_backbone = false, bool context_input = false) {
     const FlowNetDims d = tiny_flow_dims(R, E);
     prior = flow::add_flow_net(store, "pflow", d, FlowKind::kPrior);
-    response = flow::add_flow_net(store, "sflow", d, FlowKind::kResponse,
+    FlowNetDims r = d;
+    r.context_input = context_input;
+    response = flow::add_flow_net(store, "sflow", r, FlowKind::kResponse,
                                   shared_backbone ? &prior.backbone : nullptr);
     ContextAdapterDims a;
     a.transformer = d.transformer;

@@ -125,6 +125,17 @@ TEST(FlowModelTest, ConfigJsonIsStrictAndRoundTrips) {
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("response_time_exponent"),
             std::string::npos);
   j.erase("response_time_exponent");
+  j["context_input"] = true;  // a network change: S-Flow's input is 3R wide
+  const FlowConfig with_context = flow_config_from_json(j, "f.json");
+  EXPECT_TRUE(with_context.context_input);
+  EXPECT_FALSE(same_flow_network(with_context, c));
+  EXPECT_NE(flow_config_summary(with_context).find("the context as an input"), std::string::npos);
+  j["shared_backbone"] = true;
+  EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("own backbone"),
+            std::string::npos);
+  j.erase("shared_backbone");
+  j.erase("context_input");
+  EXPECT_FALSE(flow_config_from_json(j, "f.json").context_input);
   j["response_order"] = "sorted";
   EXPECT_NE(error_of([&] { flow_config_from_json(j, "f.json"); }).find("response_order 'sorted'"),
             std::string::npos);

@@ -71,6 +71,31 @@ TEST(FlowNetTest, TheResponseFlowTakesBothHalvesAndNoDatasetToken) {
   EXPECT_EQ(a.v.back(), base.back());
 }
 
+// With the context as an input (FlowNetDims::context_input) S-Flow reads (P, 3R) and still
+// returns the state's velocity (P, 2R); the third half matters; P-Flow cannot have it.
+TEST(FlowNetTest, TheResponseFlowCanTakeTheContextAsAThirdHalf) {
+  FlowNetDims d = tiny_dims();
+  d.context_input = true;
+  Fixture f(d, FlowKind::kResponse);
+  EXPECT_EQ(f.net.channels, 2 * 4);
+  EXPECT_EQ(f.net.input_channels, 3 * 4);
+  const int B = 1;
+  const std::vector<float> t = {0.3f}, text = randoms(B * 8, 2);
+  std::vector<float> x = randoms(B * 16 * 12, 3);
+  FlowActs a;
+  flow_net_forward(a, x.data(), t.data(), text.data(), nullptr, B, 4, f.store, f.net, {});
+  ASSERT_EQ(a.v.size(), size_t(B) * 16 * 8);
+  const std::vector<float> base = a.v;
+  x[8] += 1.f;  // token 0's first context channel
+  flow_net_forward(a, x.data(), t.data(), text.data(), nullptr, B, 4, f.store, f.net, {});
+  EXPECT_NE(a.v[0], base[0]);
+  nn::ParamStore store;
+  EXPECT_NE(test::error_of([&] {
+              add_flow_net(store, "pflow", d, FlowKind::kPrior);
+            }).find("only S-Flow"),
+            std::string::npos);
+}
+
 TEST(FlowNetTest, ANonSquareTokenCountIsRefused) {
   FlowNetDims d = tiny_dims();
   d.latent_tokens = 12;
@@ -95,17 +120,20 @@ TEST(FlowNetTest, GradientsMatchFiniteDifferences) {
   struct Case {
     FlowKind kind;
     int side;
+    bool context_input = false;
   };
   for (const Case c : {Case{FlowKind::kPrior, 2}, Case{FlowKind::kPrior, 4},
-                       Case{FlowKind::kResponse, 4}}) {
-    Fixture f(tiny_dims(), c.kind);
-    const int B = 2, side = c.side, K = f.net.channels;
+                       Case{FlowKind::kResponse, 4}, Case{FlowKind::kResponse, 4, true}}) {
+    FlowNetDims d = tiny_dims();
+    d.context_input = c.context_input;
+    Fixture f(d, c.kind);
+    const int B = 2, side = c.side, K = f.net.channels, Ki = f.net.input_channels;
     const std::vector<float> t = {0.2f, 0.9f};
     std::vector<float> text = randoms(B * 8, 5);
     const std::vector<int> dataset =
         c.kind == FlowKind::kPrior ? std::vector<int>{1, 0} : std::vector<int>{};
-    std::vector<float> x = randoms(B * side * side * K, 6);
-    const std::vector<float> w = randoms(x.size(), 7);
+    std::vector<float> x = randoms(B * side * side * Ki, 6);
+    const std::vector<float> w = randoms(B * side * side * K, 7);
     FlowActs a;
     FlowScratch s;
     f.store.zero_grad();

@@ -16,8 +16,9 @@ namespace {
 constexpr int P = 16, R = 4, E = 8, B = 4, M = 3;
 
 struct TinyModel : test::TinyFlowModel {
-  explicit TinyModel(int adapter_layers = 2, bool shared_backbone = false)
-      : TinyFlowModel(true, R, E, adapter_layers, shared_backbone) {}
+  explicit TinyModel(int adapter_layers = 2, bool shared_backbone = false,
+                     bool context_input = false)
+      : TinyFlowModel(true, R, E, adapter_layers, shared_backbone, context_input) {}
 };
 
 using test::randoms;
@@ -164,6 +165,19 @@ TEST(FlowTrainTest, ResponseWithEarlyTimesTrains) {
   const double before = early_times_response_loss(m, b, 99, dtext);
   adam_steps(m, b, early_times_response_loss);
   EXPECT_LT(early_times_response_loss(m, b, 99, dtext), 0.7 * before);
+}
+
+// With the context as S-Flow's third input half (FlowConfig::context_input) the Context Adapter
+// gets that gradient too (finite differences through every use of C), and steps lower the loss.
+TEST(FlowTrainTest, ResponseWithTheContextAsAnInputTrains) {
+  TinyModel m(2, false, true);
+  ASSERT_EQ(m.response.input_channels, 3 * R);
+  Batch b;
+  check_gradients(m, b, response_loss, "S-Flow with the context as an input");
+  std::vector<float> dtext;
+  const double before = response_loss(m, b, 99, dtext);
+  adam_steps(m, b, response_loss);
+  EXPECT_LT(response_loss(m, b, 99, dtext), 0.7 * before);
 }
 
 // The shared-backbone ablation trains both losses at once: every backbone tensor's gradient is

@@ -512,6 +512,51 @@ TEST(GenerateTest, FineTunedFlowsStartFromTheFlowsGiven) {
   EXPECT_FALSE(fs::exists(dir / "other" / "checkpoint.safetensors"));
 }
 
+// An S-Flow fine-tuned with the context as an input (FlowConfig::context_input) from flows
+// without it starts as that network: its input weights for the state are the start's, those for
+// the context zero (at a vanishing learning rate they stay so), everything else the start's.
+TEST(GenerateTest, AnSFlowGainsTheContextAsAnInputFromItsStart) {
+  const fs::path dir = test::scratch_dir();
+  flow::FlowTrainOptions o = small_multi_person_setup(dir);
+  o.config.train.lr = 1e-8f;  // S-Flow keeps P-Flow's training settings
+  ASSERT_TRUE(train_both_flows(o, dir));
+  const flow::FlowModel base = flow::load_flow_model(o.out / "flows.safetensors");
+  o.init = o.out / "flows.safetensors";
+  o.config.context_input = true;
+  o.out = dir / "sflow_context";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  const flow::FlowModel tuned = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_TRUE(tuned.config.context_input);
+  const nn::ParamStore& a = tuned.response.store;
+  const nn::ParamStore& b = base.response.store;
+  const int R = tuned.latent_dim;
+  for (int i = 0; i < a.size(); ++i) {
+    const int j = b.find(a.name(i));
+    ASSERT_GE(j, 0) << a.name(i);
+    if (a.name(i) != "sflow.latent_in.weight") {
+      EXPECT_LT(largest_difference({a.value(i), a.value(i) + a.numel(i)},
+                                   {b.value(j), b.value(j) + b.numel(j)}),
+                1e-4f)
+          << a.name(i);
+      continue;
+    }
+    ASSERT_EQ(a.shape(i)[1], 3 * R);
+    float state = 0, context = 0;
+    for (int64_t r = 0; r < a.shape(i)[0]; ++r)
+      for (int k = 0; k < 3 * R; ++k) {
+        const float v = a.value(i)[r * 3 * R + k];
+        if (k < 2 * R)
+          state = std::max(state, std::abs(v - b.value(j)[r * 2 * R + k]));
+        else
+          context = std::max(context, std::abs(v));
+      }
+    EXPECT_LT(state, 1e-4f);
+    EXPECT_LT(context, 1e-4f);
+  }
+  // P-Flow is the file's, bit for bit
+  EXPECT_EQ(values_of(tuned.prior.store), values_of(base.prior.store));
+}
+
 // The shared-backbone ablation end to end on a small multi-person corpus: P-Flow trains as
 // always, S-Flow's training then moves the backbone both run on (and has none of its own), and
 // the model generates several people.

@@ -15,7 +15,8 @@ constexpr int P = 16, R = 4, E = 8;
 
 struct TinyModel : test::TinyFlowModel {
   FlowNets nets;
-  TinyModel() : TinyFlowModel(false, R, E) {
+  explicit TinyModel(bool context_input = false)
+      : TinyFlowModel(false, R, E, 2, false, context_input) {
     nets = {&store, &store, &prior, &response, &adapter, schedule};
   }
 };
@@ -125,6 +126,40 @@ TEST(SamplerTest, ANoisyResponseStartChangesOnlyTheResponses) {
   EXPECT_NE(noisy[1], plain[1]);
   EXPECT_NE(noisy[2], plain[2]);
   EXPECT_EQ(people(1.f), noisy);
+}
+
+// An S-Flow that takes the context as an input samples with it: with the context's input
+// weights zero it is the same network as one without (every other weight copied), and its
+// responders are the same; with them not zero, they differ.
+TEST(SamplerTest, TheContextAsAnInputReachesTheResponses) {
+  TinyModel plain, with(true);
+  for (int i = 0; i < with.store.size(); ++i) {
+    const int j = plain.store.find(with.store.name(i));
+    ASSERT_GE(j, 0) << with.store.name(i);
+    if (with.store.name(i) != "sflow.latent_in.weight") {
+      std::copy_n(plain.store.value(j), plain.store.numel(j), with.store.value(i));
+      continue;
+    }
+    for (int o = 0; o < with.store.shape(i)[0]; ++o)  // (C, 3R) from (C, 2R), zeros for C's
+      for (int k = 0; k < 3 * R; ++k)
+        with.store.value(i)[o * 3 * R + k] = k < 2 * R ? plain.store.value(j)[o * 2 * R + k] : 0.f;
+  }
+  const SamplerBudget budget = short_budget();
+  const TextCondition text = texts(5);
+  const auto people = [&](const FlowNets& nets) {
+    nn::Rng rng(3);
+    return sample_people(nets, text, 3, budget, rng);
+  };
+  const auto base = people(plain.nets);
+  const auto same = people(with.nets);
+  ASSERT_EQ(same.size(), 3u);
+  for (int p = 0; p < 3; ++p)
+    for (size_t i = 0; i < base[p].size(); ++i) ASSERT_NEAR(same[p][i], base[p][i], 1e-5f) << p;
+  const int w = with.store.find("sflow.latent_in.weight");
+  for (int o = 0; o < with.store.shape(w)[0]; ++o) with.store.value(w)[o * 3 * R + 2 * R] = 0.5f;
+  const auto other = people(with.nets);
+  EXPECT_EQ(other[0], base[0]);  // P-Flow's person
+  EXPECT_NE(other[1], same[1]);
 }
 
 // P-Flow's scale guides the first person only, S-Flow's every further one: at w = 1 a flow's

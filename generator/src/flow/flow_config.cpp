@@ -96,7 +96,7 @@ FlowConfig flow_config_from_json(const json& j, const std::string& where) {
       j, where,
       {"name", "stages", "prior_text", "response_text", "prior", "response", "shared_backbone",
        "adapter", "lambda_recon", "response_start_noise", "response_order",
-       "response_time_exponent", "max_people", "train", "sampling"});
+       "response_time_exponent", "context_input", "max_people", "train", "sampling"});
   FlowConfig c;
   if (r.has("name")) c.name = r.text("name");
   c.stages = r.integer("stages", 1, 8);
@@ -112,6 +112,9 @@ FlowConfig flow_config_from_json(const json& j, const std::string& where) {
   c.lambda_recon = r.number("lambda_recon", 0, 1e6);
   if (r.has("response_start_noise"))
     c.response_start_noise = r.number("response_start_noise", 0, 100);
+  if (r.has("context_input")) c.context_input = r.boolean("context_input");
+  if (c.context_input && c.shared_backbone)
+    fail(where, "context_input needs S-Flow's own backbone (shared_backbone false)");
   if (r.has("response_time_exponent"))
     c.response_time_exponent = r.number("response_time_exponent", 1, 10);
   if (r.has("response_order")) {
@@ -143,6 +146,7 @@ json flow_config_json(const FlowConfig& c) {
           {"response_start_noise", c.response_start_noise},
           {"response_order", response_order_name(c.response_order)},
           {"response_time_exponent", c.response_time_exponent},
+          {"context_input", c.context_input},
           {"max_people", c.max_people},
           {"train",
            {{"batch", c.train.batch},
@@ -191,6 +195,7 @@ std::string flow_config_summary(const FlowConfig& c) {
          (c.response_start_noise > 0
               ? "; reaction start noise " + number_text(c.response_start_noise)
               : std::string()) +
+         (c.context_input ? "; the context as an input" : std::string()) +
          (c.response_order == ResponseOrder::kSpatial ? "; responders in spatial order"
                                                       : std::string()) +
          (c.response_time_exponent != 1.f

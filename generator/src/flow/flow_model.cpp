@@ -39,9 +39,10 @@ void add_networks(FlowModel& m) {
                              flow_net_dims(c.prior, m, prior_text.dims.C), FlowKind::kPrior);
   nn::ParamStore& store = response_store(m);
   m.response.text = text::add_text_encoder(store, "sflow.text", response_text);
-  m.response.net =
-      add_flow_net(store, "sflow", flow_net_dims(c.response, m, response_text.dims.C),
-                   FlowKind::kResponse, c.shared_backbone ? &m.prior.net.backbone : nullptr);
+  FlowNetDims response = flow_net_dims(c.response, m, response_text.dims.C);
+  response.context_input = c.context_input;
+  m.response.net = add_flow_net(store, "sflow", response, FlowKind::kResponse,
+                                c.shared_backbone ? &m.prior.net.backbone : nullptr);
   ContextAdapterDims a;
   a.transformer = dims_of(c.adapter);
   a.layers = c.context_adapter ? c.adapter.layers : 0;

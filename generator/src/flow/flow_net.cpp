@@ -40,15 +40,18 @@ FlowNet add_flow_net(nn::ParamStore& store, const std::string& prefix, const Flo
   FlowNet n;
   n.dims = dims;
   n.kind = kind;
+  if (dims.context_input && kind == FlowKind::kPrior)
+    fail(prefix, "only S-Flow takes the context as an input");
   n.channels = kind == FlowKind::kPrior ? dims.latent_dim : 2 * dims.latent_dim;
-  const int K = n.channels, Q = condition_tokens(n);
+  n.input_channels = n.channels + (dims.context_input ? dims.latent_dim : 0);
+  const int K = n.channels, Ki = n.input_channels, Q = condition_tokens(n);
   n.time_in = nn::add_linear(store, prefix + ".time_in", C, C);
   n.time_out = nn::add_linear(store, prefix + ".time_out", C, C);
   n.text_proj = nn::add_linear(store, prefix + ".text_proj", dims.text_width, C);
   if (kind == FlowKind::kPrior)
     n.dataset_embedding =
         store.add(prefix + ".dataset_embedding", {2, C}, nn::Init::normal(1.f), false);
-  n.latent_in = nn::add_linear(store, prefix + ".latent_in", K, C);
+  n.latent_in = nn::add_linear(store, prefix + ".latent_in", Ki, C);
   n.grid_pos = store.add(prefix + ".grid_pos", {P, C}, nn::Init::normal(0.02f), false);
   n.cond_pos = store.add(prefix + ".cond_pos", {Q, C}, nn::Init::normal(0.02f), false);
   n.backbone = shared_backbone
@@ -62,7 +65,8 @@ void flow_net_forward(FlowActs& a, const float* x, const float* t, const float* 
                       const int* dataset, int B, int side, const nn::ParamStore& store,
                       const FlowNet& net, nn::RunMode mode, nn::FlopCounter* flops) {
   const FlowNetDims& d = net.dims;
-  const int C = d.transformer.C, K = net.channels, E = d.text_width, Q = condition_tokens(net);
+  const int C = d.transformer.C, K = net.channels, Ki = net.input_channels, E = d.text_width;
+  const int Q = condition_tokens(net);
   const int full_side = latent_grid_side(d.latent_tokens);
   assert(side >= 1 && full_side % side == 0);
   assert((net.kind == FlowKind::kPrior) == (dataset != nullptr));
@@ -102,7 +106,7 @@ void flow_net_forward(FlowActs& a, const float* x, const float* t, const float* 
   nn::pos_embedding_forward(a.cond.data(), a.cond.data(), store.value(net.cond_pos), B, Q, C);
 
   // latent tokens: Linear_in(x) + the grid embedding pooled to this stage's side
-  a.x_in.assign(x, x + rows(B, Pk) * K);
+  a.x_in.assign(x, x + rows(B, Pk) * Ki);
   a.lat.resize(rows(B, Pk) * C);
   nn::linear_apply(a.lat.data(), x, store, net.latent_in, B * Pk, flops);
   const float* grid_pos = store.value(net.grid_pos);

@@ -81,6 +81,7 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
   ContextAdapterActs context;
   context_adapter_forward(context, previous, persons, B, M, store, adapter, mode);
 
+  const bool context_input = net.input_channels == 3 * R;
   std::vector<float> input, target_r, target_a, t(B);
   for (int b = 0; b < B; ++b) {
     t[b] = sflow_time(rng, paths.time_exponent);
@@ -89,7 +90,8 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
     const std::vector<float> c(&context.context[b * per], &context.context[(b + 1) * per]);
     const SFlowExample ex =
         sflow_example(w, c, reaction_start(c, paths.start_noise, rng), eps, P, R, t[b]);
-    input.insert(input.end(), ex.input.begin(), ex.input.end());
+    const std::vector<float> in = context_input ? with_context(ex.input, c, P, R) : ex.input;
+    input.insert(input.end(), in.begin(), in.end());
     target_r.insert(target_r.end(), ex.target_r.begin(), ex.target_r.end());
     target_a.insert(target_a.end(), ex.target_a.begin(), ex.target_a.end());
   }
@@ -117,12 +119,17 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
   flow_net_backward(dtext.data(), dinput.data(), store, scratch, dv.data(), acts, net);
 
   // C enters x_r = t C + (1 - t) eps, x_a = t W + (1 - t) S, target_a = W - S, target_r = C - eps
-  // through S = C + sigma eps_a (dS/dC = I)
+  // through S = C + sigma eps_a (dS/dC = I), and with context_input the input's third half
+  std::vector<float> dcontext(n, 0.f);
+  if (context_input) {
+    ChannelHalves parts = split_context(dinput, N, R);
+    dinput = std::move(parts.first);
+    dcontext = std::move(parts.second);
+  }
   const auto [dx_r, dx_a] = split_channels(dinput, N, R);
-  std::vector<float> dcontext(n);
   for (int b = 0; b < B; ++b)
     for (size_t i = b * per; i < (b + 1) * per; ++i)
-      dcontext[i] = t[b] * dx_r[i] + (1 - t[b]) * dx_a[i] + dv_a[i] - dv_r[i];
+      dcontext[i] += t[b] * dx_r[i] + (1 - t[b]) * dx_a[i] + dv_a[i] - dv_r[i];
   ContextAdapterScratch adapter_scratch;
   context_adapter_backward(store, adapter_scratch, dcontext.data(), context, adapter);
   return loss;

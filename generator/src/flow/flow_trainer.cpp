@@ -173,7 +173,10 @@ class StageLoss {
 FlowModel init_model(const FlowTrainOptions& o, const FlowModel& into) {
   FlowModel from = load_flow_model(o.init);
   const std::string where = o.init.string();
-  if (!same_flow_network(from.config, into.config))
+  FlowConfig network = from.config;  // an S-Flow may gain the context as an input (widened)
+  if (o.stage == FlowStage::kResponse && !from.config.context_input)
+    network.context_input = into.config.context_input;
+  if (!same_flow_network(network, into.config))
     fail(where, "holds the flows " + flow_config_summary(from.config) +
                     ", another network than the config given (" + flow_config_summary(into.config) +
                     ")");
@@ -184,6 +187,36 @@ FlowModel init_model(const FlowTrainOptions& o, const FlowModel& into) {
   if (o.stage == FlowStage::kResponse && from.trained != "pflow+sflow")
     fail(where, "holds no trained S-Flow to start from");
   return from;
+}
+
+// S-Flow's tensors (under `prefix`) from a fine-tuning start; an S-Flow gaining the context as
+// an input gets the start's input weights for its state's channels and zeros for the context's,
+// so it begins as the start's network.
+void copy_response_start(nn::ParamStore& into, const nn::ParamStore& from,
+                         const std::string& prefix, const std::string& where) {
+  if (into.size() != from.size())
+    fail(where, "holds " + std::to_string(from.size()) + " tensors, expected " +
+                    std::to_string(into.size()));
+  for (int i = 0; i < into.size(); ++i) {
+    if (!into.name(i).starts_with(prefix)) continue;
+    const int j = from.find(into.name(i));
+    if (j < 0) fail(where, "has no tensor '" + into.name(i) + "'");
+    const std::vector<int64_t>& a = into.shape(i);
+    const std::vector<int64_t>& b = from.shape(j);
+    const bool widened = into.name(i) == "sflow.latent_in.weight" && a.size() == 2 &&
+                         b.size() == 2 && a[0] == b[0] && a[1] > b[1];
+    if (a == b) {
+      std::copy(from.value(j), from.value(j) + from.numel(j), into.value(i));
+    } else if (!widened) {
+      fail(where, "tensor '" + into.name(i) + "' has another shape");
+    } else {
+      for (int64_t r = 0; r < a[0]; ++r) {
+        float* row = into.value(i) + r * a[1];
+        std::copy_n(from.value(j) + r * b[1], b[1], row);
+        std::fill(row + b[1], row + a[1], 0.f);
+      }
+    }
+  }
 }
 
 // The model a run starts from: new flows (P-Flow), or the P-Flow run's output (S-Flow); with
@@ -208,13 +241,22 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   kept.response_start_noise = o.config.response_start_noise;
   kept.response_order = o.config.response_order;
   kept.response_time_exponent = o.config.response_time_exponent;
+  kept.context_input = o.config.context_input;
   if (!(kept == o.config))
     fail(where, "holds the flows " + flow_config_summary(m.config) + ", not the config given (" +
                     flow_config_summary(o.config) + ")");
-  m.config = o.config;
   if (m.word_dim != word_dim)
     fail(where, "was trained on " + std::to_string(m.word_dim) + "-d word vectors, the vocabulary has " +
                     std::to_string(word_dim));
+  if (m.config.context_input != o.config.context_input) {
+    // S-Flow's input is another size: a model of the config given, with the file's P-Flow
+    FlowModel other = make_flow_model(o.config, m.latent_tokens, m.latent_dim, m.word_dim,
+                                      m.vae_fingerprint, true);
+    other.prior.store.copy_values_from(m.prior.store, "", where);
+    other.trained = m.trained;
+    m = std::move(other);
+  }
+  m.config = o.config;
   // a new S-Flow from the seed (as make_flow_model draws it), whatever the file holds; on a
   // shared backbone that is S-Flow's own tensors ("sflow.*" in P-Flow's store): P-Flow's
   // training gave them no gradient, but its weight decay may have shrunk them
@@ -222,9 +264,9 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   if (from_init) {
     const FlowModel from = init_model(o, m);
     if (m.config.shared_backbone)
-      m.prior.store.copy_values_from(from.prior.store, "sflow.", o.init);
+      copy_response_start(m.prior.store, from.prior.store, "sflow.", o.init);
     else
-      m.response.store.copy_values_from(from.response.store, "", o.init);
+      copy_response_start(m.response.store, from.response.store, "", o.init);
   } else if (m.config.shared_backbone) {
     m.prior.store.initialise(rng, "sflow.");
   } else {

@@ -18,6 +18,7 @@ struct GuidedField {
   const std::vector<float>& text;
   const std::vector<float>& null_text;
   const int* dataset;  // one entry, or nullptr (S-Flow)
+  const std::vector<float>* context;  // S-Flow's C appended to its state, or nullptr
   int side;
   float w;
   int* evaluations;
@@ -26,10 +27,12 @@ struct GuidedField {
 
   void operator()(const std::vector<float>& x, double t, std::vector<float>& v) {
     const int B = w == 1.f ? 1 : 2;
-    std::vector<float> xs(x), ts(B, static_cast<float>(t)), texts(text);
+    const std::vector<float> input =
+        context ? with_context(x, *context, net.dims.latent_tokens, net.dims.latent_dim) : x;
+    std::vector<float> xs(input), ts(B, static_cast<float>(t)), texts(text);
     std::vector<int> datasets;
     if (B == 2) {
-      xs.insert(xs.end(), x.begin(), x.end());
+      xs.insert(xs.end(), input.begin(), input.end());
       texts.insert(texts.end(), null_text.begin(), null_text.end());
     }
     if (dataset) datasets.assign(B, *dataset);
@@ -75,8 +78,9 @@ std::vector<float> sample_prior(const FlowNets& nets, const TextCondition& text,
   std::vector<float> x = nn::normals(static_cast<size_t>(s.side(0)) * s.side(0) * R, rng);
   for (int k = 0; k < K; ++k) {
     if (k > 0) x = pyramid_jump(x, s, R, k, rng);
-    GuidedField field{*nets.prior_store, *nets.prior, text.prior, text.prior_null, &dataset, s.side(k),
-                      budget.cfg, &c.prior_evaluations, flops, {}};
+    GuidedField field{
+        *nets.prior_store, *nets.prior, text.prior,           text.prior_null, &dataset, nullptr,
+        s.side(k),         budget.cfg,  &c.prior_evaluations, flops,           {}};
     // the network's velocity is d/dt' of the stage's path; it sees the global time t
     const double t0 = s.start[k], span = s.end[k] - s.start[k];
     x = integrate(std::move(x), 0.0, 1.0, steps[k], budget.solver,
@@ -103,16 +107,18 @@ std::vector<float> sample_response(const FlowNets& nets, const TextCondition& te
   ++c.adapter_evaluations;
   const std::vector<float> eps = nn::normals(static_cast<size_t>(P) * R, rng);
   const std::vector<float> start = reaction_start(adapter.context, nets.response_start_noise, rng);
-  GuidedField field{*nets.response_store,
-                    *nets.response,
-                    text.response,
-                    text.response_null,
-                    nullptr,
-                    nets.schedule.full_side,
-                    budget.response_cfg,
-                    &c.response_evaluations,
-                    flops,
-                    {}};
+  GuidedField field{
+      *nets.response_store,
+      *nets.response,
+      text.response,
+      text.response_null,
+      nullptr,
+      nets.response->input_channels > nets.response->channels ? &adapter.context : nullptr,
+      nets.schedule.full_side,
+      budget.response_cfg,
+      &c.response_evaluations,
+      flops,
+      {}};
   const std::vector<float> end = integrate(
       concat_channels(eps, start, P, R), 0.0, 1.0, budget.response_steps, budget.solver,
       [&](const std::vector<float>& x, double t, std::vector<float>& v) { field(x, t, v); });

@@ -29,6 +29,22 @@ ChannelHalves split_channels(const std::vector<float>& x, int P, int R) {
   return h;
 }
 
+std::vector<float> with_context(const std::vector<float>& x, const std::vector<float>& C, int P,
+                                int R) {
+  assert(x.size() == static_cast<size_t>(P) * 2 * R && C.size() == static_cast<size_t>(P) * R);
+  std::vector<float> out(static_cast<size_t>(P) * 3 * R);
+  nn::concat_channels_forward(out.data(), x.data(), C.data(), P, 2 * R, R);
+  return out;
+}
+
+ChannelHalves split_context(const std::vector<float>& dx, int P, int R) {
+  assert(dx.size() == static_cast<size_t>(P) * 3 * R);
+  ChannelHalves h{std::vector<float>(static_cast<size_t>(P) * 2 * R),
+                  std::vector<float>(static_cast<size_t>(P) * R)};
+  nn::split_channels_forward(h.first.data(), h.second.data(), dx.data(), P, 2 * R, R);
+  return h;
+}
+
 std::vector<float> reaction_start(const std::vector<float>& C, float sigma, nn::Rng& rng) {
   std::vector<float> start = C;
   if (sigma > 0) {

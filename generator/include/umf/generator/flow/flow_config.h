@@ -79,6 +79,9 @@ struct FlowConfig {
   // S-Flow's training times t = u^k (sflow_paths.h, sflow_time; JSON: optional, default 1, the
   // paper's uniform t)
   float response_time_exponent = 1.f;
+  // S-Flow sees the context C as a third input half, concat(x_r, x_a, C) (JSON: optional, default
+  // false, the paper's concat(x_r, x_a)); a network change: see flow_train.h
+  bool context_input = false;
   int max_people = 16;           // persons per scene the sampler is sized for (>= 2)
   FlowTrainConfig train;
   SamplingDefaults sampling;

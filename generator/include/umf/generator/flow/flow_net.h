@@ -3,6 +3,7 @@
 // (../shared/docs/UMF-method.md, sections 3 and 4).
 //
 // Dimensions: B = batch, C = width, K = channels per latent token (P-Flow: R; S-Flow: 2R),
+// Ki = input channels (K; an S-Flow with the context as an input: 3R, concat(x_r, x_a, C)),
 // P = latent tokens at full resolution (side^2), Pk = tokens at the stage's resolution
 // (side_k^2; S-Flow always runs at full resolution), E = the text encoder's width,
 // Q = condition tokens (P-Flow 3: time, text, dataset; S-Flow 2: time, text), S = Q + Pk.
@@ -12,8 +13,10 @@
 //   text    = Linear_text(pooled text)                        (B, C)  E -> C
 //   dataset = dataset_embedding[d_b]                          (B, C)  P-Flow only: 0 single-person
 //                                                               data, 1 interaction data
-//   lat     = Linear_in(x) + Down^m(grid_pos)                 (B, Pk, C)  x: (B, Pk, K); the learned
-//                                                               (P, C) grid embedding pooled to side_k
+//   lat     = Linear_in(x) + Down^m(grid_pos)                 (B, Pk, C)  x: (B, Pk, Ki); the
+//   learned
+//                                                               (P, C) grid embedding pooled to
+//                                                               side_k
 //   seq     = [time; text; (dataset;) lat] + cond_pos         (B, S, C)  cond_pos: (Q, C) on the
 //                                                               condition tokens
 //   h       = SkipEncoder(seq)                                (B, S, C)  final LN inside
@@ -38,6 +41,7 @@ struct FlowNetDims {
   int latent_tokens = 16;                              // P, a square
   int latent_dim = 32;                                 // R
   int text_width = 256;                                // E
+  bool context_input = false;  // S-Flow only: the context C is a third input half (Ki = 3R)
 };
 
 enum class FlowKind { kPrior, kResponse };  // P-Flow, S-Flow
@@ -45,7 +49,8 @@ enum class FlowKind { kPrior, kResponse };  // P-Flow, S-Flow
 struct FlowNet {
   FlowNetDims dims;
   FlowKind kind = FlowKind::kPrior;
-  int channels = 0;            // K
+  int channels = 0;        // K, the velocity's channels
+  int input_channels = 0;  // Ki
   nn::LinearParams time_in, time_out, text_proj, latent_in, latent_out;
   int dataset_embedding = -1;  // (2, C); -1 for S-Flow
   int grid_pos = -1;           // (P, C)
@@ -85,14 +90,15 @@ struct FlowScratch {
   std::vector<float> dlat_out, dh, dseq, dcond, dlat, dgrid, dt_act, dt_hidden, dtime;
 };
 
-// x: (B, side^2, K) the flow's state at a grid of side `side` (P-Flow: a power-of-two divisor
-// of the full side; S-Flow: the full side), t: (B) flow times, text: (B, E) pooled text vectors,
-// dataset: (B) 0 or 1 for P-Flow, nullptr for S-Flow. Velocity in acts.v.
+// x: (B, side^2, Ki) the flow's state (with an S-Flow's context appended when it takes it) at a
+// grid of side `side` (P-Flow: a power-of-two divisor of the full side; S-Flow: the full side), t:
+// (B) flow times, text: (B, E) pooled text vectors, dataset: (B) 0 or 1 for P-Flow, nullptr for
+// S-Flow. Velocity in acts.v.
 void flow_net_forward(FlowActs& acts, const float* x, const float* t, const float* text,
                    const int* dataset, int B, int side, const nn::ParamStore& store,
                       const FlowNet& net, nn::RunMode mode, nn::FlopCounter* flops = nullptr);
 
-// dv: (B, Pk, K). Parameter gradients are added into the store; dtext (B, E) and dx (B, Pk, K),
+// dv: (B, Pk, K). Parameter gradients are added into the store; dtext (B, E) and dx (B, Pk, Ki),
 // when not null, receive (add) the gradients w.r.t. the pooled text (for the text head's
 // backward) and the input state (for S-Flow's Context Adapter, whose output is part of it).
 void flow_net_backward(float* dtext, float* dx, nn::ParamStore& store, FlowScratch& scratch,

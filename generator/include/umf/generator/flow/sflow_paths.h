@@ -53,4 +53,15 @@ struct ChannelHalves {
 };
 ChannelHalves split_channels(const std::vector<float>& x, int P, int R);  // (P, 2R)
 
+// An S-Flow that takes the context as an input (FlowConfig::context_input) sees
+// concat(x_r, x_a, C), (P, 3R): the state (P, 2R) with C (P, R) appended per token; and the
+// gradient of such an input split back into the state's (P, 2R) and the context's (P, R).
+// Why: the reaction path's x_a = t W + (1 - t) C holds the responder only for a known C, and
+// the paper's network sees C only through x_r = t C + (1 - t) eps; trained so, the Context
+// Adapter's C came out the same whatever the persons before it (docs/BENCHMARKS.md, "S-Flow's
+// placement"), and every responder was the mean one.
+std::vector<float> with_context(const std::vector<float>& x, const std::vector<float>& C, int P,
+                                int R);
+ChannelHalves split_context(const std::vector<float>& dx, int P, int R);  // (P, 3R)
+
 }  // namespace umf::flow
