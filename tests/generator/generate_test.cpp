@@ -557,6 +557,42 @@ TEST(GenerateTest, AnSFlowGainsTheContextAsAnInputFromItsStart) {
   EXPECT_EQ(values_of(tuned.prior.store), values_of(base.prior.store));
 }
 
+// S-Flow's network is its own choice on a trained P-Flow: one without a Context Adapter (the
+// context the persons' mean) and with the context as an input trains on a P-Flow trained with
+// the adapter, keeps that P-Flow bit for bit, and generates; P-Flow's training settings are
+// still the file's.
+TEST(GenerateTest, AnSFlowOfItsOwnNetworkTrainsOnATrainedPFlow) {
+  const fs::path dir = test::scratch_dir();
+  flow::FlowTrainOptions o = small_multi_person_setup(dir);
+  o.out = dir / "pflow";
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  o.stage = flow::FlowStage::kResponse;
+  o.prior_flows = dir / "pflow" / "flows.safetensors";
+  o.out = dir / "sflow";
+  o.config.context_adapter = false;
+  o.config.context_input = true;
+  ASSERT_TRUE(flow::train_flow(o).complete);
+  const flow::FlowModel prior = flow::load_flow_model(o.prior_flows);
+  const flow::FlowModel both = flow::load_flow_model(o.out / "flows.safetensors");
+  EXPECT_FALSE(both.config.context_adapter);
+  EXPECT_TRUE(both.config.context_input);
+  EXPECT_EQ(values_of(both.prior.store), values_of(prior.prior.store));
+  for (const auto& t : both.response.store.value_views(""))
+    EXPECT_EQ(t.name.find("sflow.context."), std::string::npos) << t.name;
+  const vae::VaeModel vae = vae::load_vae_model(o.vae);
+  const text::Vocab vocab = text::Vocab::load(o.vocab);
+  GenerateOptions g;
+  g.text = "three people walk";
+  g.people = 3;
+  g.budget.prior_steps = 6;
+  g.budget.response_steps = 2;
+  EXPECT_EQ(generate_scene(vae, both, vocab, g).num_people(), 3);
+  o.config.train.lr *= 2;
+  o.out = dir / "other_lr";
+  EXPECT_NE(test::error_of([&] { flow::train_flow(o); }).find("not the config given"),
+            std::string::npos);
+}
+
 // The shared-backbone ablation end to end on a small multi-person corpus: P-Flow trains as
 // always, S-Flow's training then moves the backbone both run on (and has none of its own), and
 // the model generates several people.

@@ -236,20 +236,23 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
   if (m.trained == "none") fail(where, "holds no trained P-Flow (train pflow first)");
   if (m.vae_fingerprint != vae_id)
     fail(where, "was trained on the latents of another VAE than " + o.vae.string());
-  FlowConfig kept = m.config;  // S-Flow's own epochs and path settings are this run's
+  FlowConfig kept = m.config;  // S-Flow's own epochs, paths, input and adapter are this run's
   kept.train.response_epochs = o.config.train.response_epochs;
   kept.response_start_noise = o.config.response_start_noise;
   kept.response_order = o.config.response_order;
   kept.response_time_exponent = o.config.response_time_exponent;
   kept.context_input = o.config.context_input;
+  kept.context_adapter = o.config.context_adapter;
+  kept.adapter = o.config.adapter;
   if (!(kept == o.config))
     fail(where, "holds the flows " + flow_config_summary(m.config) + ", not the config given (" +
                     flow_config_summary(o.config) + ")");
   if (m.word_dim != word_dim)
     fail(where, "was trained on " + std::to_string(m.word_dim) + "-d word vectors, the vocabulary has " +
                     std::to_string(word_dim));
-  if (m.config.context_input != o.config.context_input) {
-    // S-Flow's input is another size: a model of the config given, with the file's P-Flow
+  if (!same_flow_network(m.config, o.config)) {
+    // another S-Flow network (its input, its adapter): a model of the config given, with the
+    // file's P-Flow
     FlowModel other = make_flow_model(o.config, m.latent_tokens, m.latent_dim, m.word_dim,
                                       m.vae_fingerprint, true);
     other.prior.store.copy_values_from(m.prior.store, "", where);
