@@ -168,7 +168,18 @@ TEST(FlowModelTest, EveryBundledConfigReads) {
   EXPECT_FALSE(read_flow_config(dir / "umf-small.json").shared_backbone);
   const FlowConfig no_adapter = read_flow_config(dir / "ablation-no-context-adapter.json");
   EXPECT_FALSE(no_adapter.context_adapter);
-  EXPECT_TRUE(read_flow_config(dir / "umf-small.json").context_adapter);
+  // the paper's S-Flow at its sizes; the bundled size's S-Flow takes the persons' mean as its
+  // context, as an input, in the spatial order (generator/README.md)
+  for (const char* paper : {"umf-paper.json", "umf-release.json"}) {
+    const FlowConfig c = read_flow_config(dir / paper);
+    EXPECT_TRUE(c.context_adapter) << paper;
+    EXPECT_FALSE(c.context_input) << paper;
+    EXPECT_EQ(c.response_order, ResponseOrder::kRandom) << paper;
+  }
+  const FlowConfig small = read_flow_config(dir / "umf-small.json");
+  EXPECT_FALSE(small.context_adapter);
+  EXPECT_TRUE(small.context_input);
+  EXPECT_EQ(small.response_order, ResponseOrder::kSpatial);
   // "adapter": null is written back as null
   EXPECT_TRUE(flow_config_json(no_adapter)["adapter"].is_null());
   EXPECT_EQ(flow_config_from_json(flow_config_json(no_adapter), "f.json"), no_adapter);
@@ -187,7 +198,7 @@ TEST(FlowModelTest, BundledModelMatchesItsConfigs) {
   const FlowModel f = load_flow_model(models / "umf-small/flows.safetensors");
   EXPECT_TRUE(
       same_flow_network(f.config, read_flow_config(models / "configs/flows/umf-small.json")));
-  EXPECT_EQ(f.config, read_flow_config(recipe / "sflow-finetune-2.json"));
+  EXPECT_EQ(f.config, read_flow_config(recipe / "sflow-context-2.json"));
   EXPECT_EQ(f.trained, "pflow+sflow");
   EXPECT_EQ(f.vae_fingerprint, weights_fingerprint(v.store));
 }
