@@ -141,30 +141,34 @@ TEST(FlowTrainTest, ResponseGradientsReachTheContextAdapter) {
   EXPECT_GT(adapter_grad, 0.0);
 }
 
+using LossFn = double (*)(TinyModel&, Batch&, uint64_t, std::vector<float>&);
+
+// An S-Flow variant's loss: gradients against finite differences, a loss of its own (unless it
+// is the plain one), and steps lowering it.
+void expect_variant_trains(TinyModel& m, LossFn loss_fn, const char* which) {
+  Batch b;
+  check_gradients(m, b, loss_fn, which);
+  std::vector<float> dtext;
+  if (loss_fn != response_loss) {
+    EXPECT_NE(loss_fn(m, b, 99, dtext), response_loss(m, b, 99, dtext)) << which;
+  }
+  const double before = loss_fn(m, b, 99, dtext);
+  adam_steps(m, b, loss_fn);
+  EXPECT_LT(loss_fn(m, b, 99, dtext), 0.7 * before) << which;
+}
+
 // The context reaches the loss through the noisy start too (dS/dC = I); the noise changes the
 // loss, and steps still lower it.
 TEST(FlowTrainTest, ResponseWithANoisyStartTrains) {
   TinyModel m;
-  Batch b;
-  check_gradients(m, b, noisy_start_response_loss, "S-Flow from a noisy start");
-  std::vector<float> dtext;
-  EXPECT_NE(noisy_start_response_loss(m, b, 99, dtext), response_loss(m, b, 99, dtext));
-  const double before = noisy_start_response_loss(m, b, 99, dtext);
-  adam_steps(m, b, noisy_start_response_loss);
-  EXPECT_LT(noisy_start_response_loss(m, b, 99, dtext), 0.7 * before);
+  expect_variant_trains(m, noisy_start_response_loss, "S-Flow from a noisy start");
 }
 
 // Training times drawn as u^k (FlowConfig::response_time_exponent) move the loss, keep its
 // gradients right, and steps still lower it.
 TEST(FlowTrainTest, ResponseWithEarlyTimesTrains) {
   TinyModel m;
-  Batch b;
-  check_gradients(m, b, early_times_response_loss, "S-Flow at times u^3");
-  std::vector<float> dtext;
-  EXPECT_NE(early_times_response_loss(m, b, 99, dtext), response_loss(m, b, 99, dtext));
-  const double before = early_times_response_loss(m, b, 99, dtext);
-  adam_steps(m, b, early_times_response_loss);
-  EXPECT_LT(early_times_response_loss(m, b, 99, dtext), 0.7 * before);
+  expect_variant_trains(m, early_times_response_loss, "S-Flow at times u^3");
 }
 
 // With the context as S-Flow's third input half (FlowConfig::context_input) the Context Adapter
@@ -172,12 +176,7 @@ TEST(FlowTrainTest, ResponseWithEarlyTimesTrains) {
 TEST(FlowTrainTest, ResponseWithTheContextAsAnInputTrains) {
   TinyModel m(2, false, true);
   ASSERT_EQ(m.response.input_channels, 3 * R);
-  Batch b;
-  check_gradients(m, b, response_loss, "S-Flow with the context as an input");
-  std::vector<float> dtext;
-  const double before = response_loss(m, b, 99, dtext);
-  adam_steps(m, b, response_loss);
-  EXPECT_LT(response_loss(m, b, 99, dtext), 0.7 * before);
+  expect_variant_trains(m, response_loss, "S-Flow with the context as an input");
 }
 
 // The shared-backbone ablation trains both losses at once: every backbone tensor's gradient is
