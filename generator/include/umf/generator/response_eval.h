@@ -1,8 +1,8 @@
 // S-Flow checked against known data: every responder of every multi-person window of a corpus
 // split (in the order S-Flow is trained on: the window's, or with FlowConfig::response_order
 // spatial only its leaders' windows, the others in that order) sampled from the true persons
-// before it (its own clip's caption, the sampler's S-Flow
-// pass), decoded, and its placement compared with the data's. This isolates S-Flow from P-Flow:
+// before it (its own clip's caption, the sampler's S-Flow pass), decoded, and its placement
+// compared with the data's. This isolates S-Flow from P-Flow:
 // a generated scene's second person depends on a generated first one, here on a real one.
 //
 // Placement is judged by the pelvis: a responder's closest approach is the least horizontal

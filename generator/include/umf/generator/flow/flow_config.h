@@ -80,7 +80,7 @@ struct FlowConfig {
   // paper's uniform t)
   float response_time_exponent = 1.f;
   // S-Flow sees the context C as a third input half, concat(x_r, x_a, C) (JSON: optional, default
-  // false, the paper's concat(x_r, x_a)); a network change: see flow_train.h
+  // false, the paper's concat(x_r, x_a)); a network change (sflow_paths.h, with_context)
   bool context_input = false;
   int max_people = 16;           // persons per scene the sampler is sized for (>= 2)
   FlowTrainConfig train;

@@ -14,9 +14,8 @@
 //   dataset = dataset_embedding[d_b]                          (B, C)  P-Flow only: 0 single-person
 //                                                               data, 1 interaction data
 //   lat     = Linear_in(x) + Down^m(grid_pos)                 (B, Pk, C)  x: (B, Pk, Ki); the
-//   learned
-//                                                               (P, C) grid embedding pooled to
-//                                                               side_k
+//                                                               learned (P, C) grid embedding
+//                                                               pooled to side_k
 //   seq     = [time; text; (dataset;) lat] + cond_pos         (B, S, C)  cond_pos: (Q, C) on the
 //                                                               condition tokens
 //   h       = SkipEncoder(seq)                                (B, S, C)  final LN inside

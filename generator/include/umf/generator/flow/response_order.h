@@ -4,7 +4,7 @@
 // Why: S-Flow's reaction path starts at the context C, so a responder is close to a function of
 // the persons before it; where the data put it on either side of them with equal odds (a line of
 // three in a random order: the leader at either end or in the middle) the flow learns the mean,
-// which is on the leader (docs/BENCHMARKS.md, "S-Flow's placement"). The spatial order makes each
+// which is on the leader (docs/BENCHMARKS.md, "S-Flow's context"). The spatial order makes each
 // responder one place: the leader is a person with nobody to its left or behind it (the leftmost
 // of a line, the last of a file; anyone of a ring or a facing pair), and the others follow
 // nearest first, ties going clockwise from the leader's left.

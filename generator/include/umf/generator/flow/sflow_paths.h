@@ -37,7 +37,7 @@ std::vector<float> reaction_start(const std::vector<float>& C, float sigma, nn::
 // from the start C decide where a responder goes, and that is where the context matters; later on
 // the path the responder is already in x_a. With uniform t few examples are near t = 0, and
 // S-Flow learned the mean responder whatever the context (docs/BENCHMARKS.md, "S-Flow's
-// placement"); u^2 puts 22 % of them below t = 0.05 (uniform: 5 %).
+// context"); u^2 puts 22 % of them below t = 0.05 (uniform: 5 %).
 double sflow_time(nn::Rng& rng, float exponent);
 
 // start: the reaction path's start S (reaction_start).
@@ -59,7 +59,7 @@ ChannelHalves split_channels(const std::vector<float>& x, int P, int R);  // (P,
 // Why: the reaction path's x_a = t W + (1 - t) C holds the responder only for a known C, and
 // the paper's network sees C only through x_r = t C + (1 - t) eps; trained so, the Context
 // Adapter's C came out the same whatever the persons before it (docs/BENCHMARKS.md, "S-Flow's
-// placement"), and every responder was the mean one.
+// context"), and every responder was the mean one.
 std::vector<float> with_context(const std::vector<float>& x, const std::vector<float>& C, int P,
                                 int R);
 ChannelHalves split_context(const std::vector<float>& dx, int P, int R);  // (P, 3R)
