@@ -81,7 +81,7 @@ ResponseLoss response_loss_and_grad(nn::ParamStore& store, const FlowNet& net,
   ContextAdapterActs context;
   context_adapter_forward(context, previous, persons, B, M, store, adapter, mode);
 
-  const bool context_input = net.input_channels == 3 * R;
+  const bool context_input = net.dims.context_input;
   std::vector<float> input, target_r, target_a, t(B);
   for (int b = 0; b < B; ++b) {
     t[b] = sflow_time(rng, paths.time_exponent);

@@ -107,18 +107,17 @@ std::vector<float> sample_response(const FlowNets& nets, const TextCondition& te
   ++c.adapter_evaluations;
   const std::vector<float> eps = nn::normals(static_cast<size_t>(P) * R, rng);
   const std::vector<float> start = reaction_start(adapter.context, nets.response_start_noise, rng);
-  GuidedField field{
-      *nets.response_store,
-      *nets.response,
-      text.response,
-      text.response_null,
-      nullptr,
-      nets.response->input_channels > nets.response->channels ? &adapter.context : nullptr,
-      nets.schedule.full_side,
-      budget.response_cfg,
-      &c.response_evaluations,
-      flops,
-      {}};
+  GuidedField field{*nets.response_store,
+                    *nets.response,
+                    text.response,
+                    text.response_null,
+                    nullptr,
+                    nets.response->dims.context_input ? &adapter.context : nullptr,
+                    nets.schedule.full_side,
+                    budget.response_cfg,
+                    &c.response_evaluations,
+                    flops,
+                    {}};
   const std::vector<float> end = integrate(
       concat_channels(eps, start, P, R), 0.0, 1.0, budget.response_steps, budget.solver,
       [&](const std::vector<float>& x, double t, std::vector<float>& v) { field(x, t, v); });
