@@ -87,6 +87,12 @@ SamplingDefaults sampling_from_json(const json& j, const std::string& where) {
 
 }  // namespace
 
+void copy_response_paths(FlowConfig& into, const FlowConfig& from) {
+  into.response_start_noise = from.response_start_noise;
+  into.response_order = from.response_order;
+  into.response_time_exponent = from.response_time_exponent;
+}
+
 const char* response_order_name(ResponseOrder order) {
   return order == ResponseOrder::kSpatial ? "spatial" : "random";
 }
@@ -178,9 +184,7 @@ bool same_flow_network(const FlowConfig& a, const FlowConfig& b) {
   network.name = b.name;
   network.train = b.train;
   network.sampling = b.sampling;
-  network.response_start_noise = b.response_start_noise;  // how S-Flow is trained, not its size
-  network.response_order = b.response_order;
-  network.response_time_exponent = b.response_time_exponent;
+  copy_response_paths(network, b);  // how S-Flow is trained, not its size
   return network == b;
 }
 

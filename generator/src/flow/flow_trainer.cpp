@@ -238,9 +238,7 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
     fail(where, "was trained on the latents of another VAE than " + o.vae.string());
   FlowConfig kept = m.config;  // S-Flow's own epochs, paths, input and adapter are this run's
   kept.train.response_epochs = o.config.train.response_epochs;
-  kept.response_start_noise = o.config.response_start_noise;
-  kept.response_order = o.config.response_order;
-  kept.response_time_exponent = o.config.response_time_exponent;
+  copy_response_paths(kept, o.config);
   kept.context_input = o.config.context_input;
   kept.context_adapter = o.config.context_adapter;
   kept.adapter = o.config.adapter;

@@ -88,6 +88,10 @@ struct FlowConfig {
   bool operator==(const FlowConfig&) const = default;
 };
 
+// S-Flow's path settings (response_start_noise, response_order, response_time_exponent) of `from`
+// into `into`: how S-Flow is trained, which neither its network nor P-Flow's training fixes.
+void copy_response_paths(FlowConfig& into, const FlowConfig& from);
+
 // Throws umf::Error("<where>: ...") naming the key at fault.
 FlowConfig flow_config_from_json(const nlohmann::json& json, const std::string& where);
 nlohmann::json flow_config_json(const FlowConfig& config);
