@@ -1,8 +1,10 @@
 #!/usr/bin/python3
 """A corpus folder whose training split holds each one-person clip with an in-place action
-(anything but locomotion: a wave, a bow, a jump, a squat, ...) 1 + --extra times, the rest once.
+(anything but locomotion: a wave, a bow, a jump, a squat, ...) 1 + --extra times, the rest once;
+with --groups, every clip with an in-place action, whatever its number of people (a pair's bow,
+a hug, a ring dance, ...).
 
-  runs/umf-small-pose/oversample.py --corpus out/corpus --out BALANCED [--extra 4]
+  runs/umf-small-pose/oversample.py --corpus out/corpus --out BALANCED [--extra 4] [--groups]
 
 The bundled VAE's fine-tuning ran on it (models/umf-small/README.md): in the corpus such clips
 are 80 of the 403 training clips, a wave 10, and a VAE trained on the corpus as it is learns the
@@ -27,7 +29,7 @@ def actions_of(motion_file):
         meta = json.loads(raw if isinstance(raw, bytes) else raw.tobytes())
         people = z["joints"].shape[0]
     acts = meta.get("actions") or []
-    return people, [a["name"] for a in (acts[0] or [])] if acts else []
+    return people, [a["name"] for person in acts for a in (person or [])]
 
 
 def main():
@@ -35,6 +37,8 @@ def main():
     ap.add_argument("--corpus", required=True, help="a umf corpus folder")
     ap.add_argument("--out", required=True, help="the folder to make (must not exist)")
     ap.add_argument("--extra", type=int, default=4, help="extra copies of each (default 4)")
+    ap.add_argument("--groups", action="store_true",
+                    help="also the clips of two or more people with an in-place action")
     a = ap.parse_args()
     corpus = os.path.abspath(a.corpus)
     if os.path.exists(a.out):
@@ -52,7 +56,7 @@ def main():
     extra = []
     for clip in train:
         people, actions = actions_of(os.path.join(corpus, "motions", clip + ".npz"))
-        if people != 1 or not any(n not in LOCOMOTION for n in actions):
+        if (people != 1 and not a.groups) or not any(n not in LOCOMOTION for n in actions):
             continue
         for r in range(1, a.extra + 1):
             copy = f"{clip}r{r}"
@@ -69,7 +73,8 @@ def main():
             dst.write(src.read())
     os.rename(tmp, a.out)
     print(f"{a.out}: {len(train)} training clips and {len(extra)} copies of "
-          f"{len(extra) // max(a.extra, 1)} one-person clips with an in-place action")
+          f"{len(extra) // max(a.extra, 1)} clips with an in-place action"
+          f"{'' if a.groups else ' (one person)'}")
 
 
 if __name__ == "__main__":

@@ -358,6 +358,50 @@ TEST(VaeTest, WindowFramesPutTheLeaderAtTheOriginFacingForward) {
   EXPECT_TRUE(w.isApprox(f.middleRows(row, 20), 1e-5f));
 }
 
+// train.turn_probability's move: the window frame, then the window turned about its first pelvis
+// and that pelvis put where asked; a rigid motion in the floor plane, undone exactly.
+TEST(VaeTest, PlacedWindowFramesMoveTheWindowRigidly) {
+  UMF_REQUIRE_SHARED_DATA();
+  Scene s;
+  s.people.push_back(motion_resample(test::humanml3d_fixture_W(), 30.0));
+  const FeatureMatrix f = scene_features(s)[0];
+  const int64_t row = 100;
+  const WindowFrame frame = window_frame(f, row);
+  FeatureMatrix plain = f.middleRows(row, 20);
+  to_window_frame(plain.data(), plain.rows(), frame);
+  const float yaw = 2.0f, x = 1.5f, z = -0.7f;
+  const WindowFrame placed = placed_window_frame(frame, f.row(row).data(), yaw, x, z);
+  FeatureMatrix moved = f.middleRows(row, 20);
+  to_window_frame(moved.data(), moved.rows(), placed);
+  EXPECT_NEAR(moved(0, 3 * kPelvis), x, 1e-5);
+  EXPECT_NEAR(moved(0, 3 * kPelvis + 2), z, 1e-5);
+  const float c = std::cos(yaw), sn = std::sin(yaw);
+  for (int r = 0; r < 20; ++r)
+    for (int j = 0; j < kNumJoints; ++j) {
+      // about the first pelvis: (dx, dz) turned as the window frame turns (yaw_xz's sense)
+      const float dx = plain(r, 3 * j) - plain(0, 3 * kPelvis);
+      const float dz = plain(r, 3 * j + 2) - plain(0, 3 * kPelvis + 2);
+      EXPECT_NEAR(moved(r, 3 * j), x + c * dx + sn * dz, 1e-4);
+      EXPECT_NEAR(moved(r, 3 * j + 2), z - sn * dx + c * dz, 1e-4);
+      EXPECT_FLOAT_EQ(moved(r, 3 * j + 1), plain(r, 3 * j + 1));  // heights stay
+      const float vx = plain(r, kFeatureVelOffset + 3 * j),
+                  vz = plain(r, kFeatureVelOffset + 3 * j + 2);
+      EXPECT_NEAR(moved(r, kFeatureVelOffset + 3 * j), c * vx + sn * vz, 1e-5);
+      EXPECT_NEAR(moved(r, kFeatureVelOffset + 3 * j + 2), -sn * vx + c * vz, 1e-5);
+    }
+  EXPECT_EQ(moved.rightCols(kFeatureRotDim + kFeatureContactDim),
+            plain.rightCols(kFeatureRotDim + kFeatureContactDim));
+  from_window_frame(moved.data(), moved.rows(), placed);
+  EXPECT_TRUE(moved.isApprox(f.middleRows(row, 20), 1e-5f));
+  // no turn, the pelvis left where it was: the window frame itself
+  const WindowFrame same = placed_window_frame(frame, f.row(row).data(), 0.f, plain(0, 3 * kPelvis),
+                                               plain(0, 3 * kPelvis + 2));
+  EXPECT_NEAR(same.cos_yaw, frame.cos_yaw, 1e-6);
+  EXPECT_NEAR(same.sin_yaw, frame.sin_yaw, 1e-6);
+  EXPECT_NEAR(same.origin_x, frame.origin_x, 1e-5);
+  EXPECT_NEAR(same.origin_z, frame.origin_z, 1e-5);
+}
+
 TEST(VaeTest, ReconstructionWindowsAreFullLengthAndOverlapByHalf) {
   const VaeConfig c = tiny_config();  // crop_frames 40
   const int W = c.train.crop_frames;
@@ -437,6 +481,15 @@ TEST(VaeTest, ConfigJsonIsStrict) {
   EXPECT_EQ(vae_config_from_json(j, "c.json").train.ema, 0.f);
   j["train"]["ema"] = 1.0;
   EXPECT_NE(error_of([&] { vae_config_from_json(j, "c.json"); }).find("c.json: train: key 'ema'"),
+            std::string::npos);
+  j = vae_config_json(c);
+  j["train"].erase("turn_probability");  // optional: no window moved
+  j["train"].erase("turn_radius_m");
+  EXPECT_EQ(vae_config_from_json(j, "c.json").train.turn_probability, 0.f);
+  j["train"]["turn_probability"] = 1.5;
+  EXPECT_NE(error_of([&] {
+              vae_config_from_json(j, "c.json");
+            }).find("c.json: train: key 'turn_probability'"),
             std::string::npos);
   j = vae_config_json(c);
   j["train"].erase("seed");
@@ -587,6 +640,36 @@ TEST(VaeTest, TrainingWithAnEmaSavesTheAverageAndResumesExactly) {
   const VaeModel model = load_vae_model(dir / "straight" / "vae.safetensors");
   EXPECT_EQ(model.config.train.ema, 0.9f);
   test::expect_model_holds_the_average(model.store, dir / "straight" / "checkpoint.safetensors");
+}
+
+// The placement augmentation changes what the VAE trains on, and a run with it resumes exactly.
+TEST(VaeTest, MovedWindowsTrainOtherWeightsAndResumeExactly) {
+  const auto dir = test::scratch_dir();
+  build_small_corpus(dir, 6, 4);
+
+  VaeTrainOptions o;
+  o.data = dir / "corpus";
+  o.config = tiny_config();
+  o.config.train.epochs = 2;
+  o.eval_sequences = 0;
+  o.out = dir / "plain";
+  EXPECT_TRUE(train_vae(o).complete);
+  o.config.train.turn_probability = 1.f;
+  o.config.train.turn_radius_m = 2.f;
+  o.out = dir / "straight";
+  EXPECT_TRUE(train_vae(o).complete);
+  EXPECT_NE(test::slurp(dir / "straight" / "vae.safetensors"),
+            test::slurp(dir / "plain" / "vae.safetensors"));
+  o.out = dir / "chunked";
+  o.max_minutes = 1e-9;
+  EXPECT_EQ(train_vae(o).epochs_done, 1);
+  o.resume = true;
+  o.max_minutes = 0;
+  EXPECT_TRUE(train_vae(o).complete);
+  EXPECT_EQ(test::slurp(dir / "chunked" / "vae.safetensors"),
+            test::slurp(dir / "straight" / "vae.safetensors"));
+  EXPECT_EQ(load_vae_model(dir / "straight" / "vae.safetensors").config.train.turn_probability,
+            1.f);
 }
 
 }  // namespace

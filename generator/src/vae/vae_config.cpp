@@ -30,9 +30,10 @@ VaeLossWeights loss_from_json(const json& j, const std::string& where) {
 }
 
 VaeTrainConfig train_from_json(const json& j, const std::string& where) {
-  const JsonReader r(j, where + ": train",
-                 {"batch", "lr", "weight_decay", "epochs", "grad_clip", "warmup_steps",
-                  "crop_frames", "noise_warmup_steps", "ema", "seed"});
+  const JsonReader r(
+      j, where + ": train",
+      {"batch", "lr", "weight_decay", "epochs", "grad_clip", "warmup_steps", "crop_frames",
+       "noise_warmup_steps", "ema", "turn_probability", "turn_radius_m", "seed"});
   VaeTrainConfig t;
   t.batch = r.integer("batch", 1, 4096);
   t.lr = r.number("lr", 1e-8, 1);
@@ -43,6 +44,8 @@ VaeTrainConfig train_from_json(const json& j, const std::string& where) {
   t.crop_frames = r.integer("crop_frames", 2, 100000);
   t.noise_warmup_steps = r.integer("noise_warmup_steps", 0, 100000000);
   if (r.has("ema")) t.ema = r.number("ema", 0, 0.999999);
+  if (r.has("turn_probability")) t.turn_probability = r.number("turn_probability", 0, 1);
+  if (r.has("turn_radius_m")) t.turn_radius_m = r.number("turn_radius_m", 0, 100);
   t.seed = r.unsigned64("seed");
   return t;
 }
@@ -125,6 +128,8 @@ json vae_config_json(const VaeConfig& c) {
             {"crop_frames", c.train.crop_frames},
             {"noise_warmup_steps", c.train.noise_warmup_steps},
             {"ema", c.train.ema},
+            {"turn_probability", c.train.turn_probability},
+            {"turn_radius_m", c.train.turn_radius_m},
             {"seed", c.train.seed}}}};
 }
 

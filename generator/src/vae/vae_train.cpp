@@ -136,6 +136,25 @@ void from_window_frame(float* rows, int64_t n, const WindowFrame& f) {
   }
 }
 
+WindowFrame placed_window_frame(const WindowFrame& f, const float* first_row, float yaw, float x,
+                                float z) {
+  // p' = R (p - o) is the window frame, q its first pelvis there; the move is p'' = R2 (p' - q) +
+  // (x, z) = R2 R (p - o') with o' = o + R^-1 q - (R2 R)^-1 (x, z): one window frame again
+  float q[3] = {first_row[kFeaturePosOffset + 3 * kPelvis] - f.origin_x, 0.f,
+                first_row[kFeaturePosOffset + 3 * kPelvis + 2] - f.origin_z};
+  yaw_xz(q, f.cos_yaw, f.sin_yaw);
+  const float c2 = std::cos(yaw), s2 = std::sin(yaw);
+  WindowFrame out;
+  out.cos_yaw = f.cos_yaw * c2 - f.sin_yaw * s2;
+  out.sin_yaw = f.sin_yaw * c2 + f.cos_yaw * s2;
+  yaw_xz(q, f.cos_yaw, -f.sin_yaw);  // R^-1 q
+  float place[3] = {x, 0.f, z};
+  yaw_xz(place, out.cos_yaw, -out.sin_yaw);  // (R2 R)^-1 (x, z)
+  out.origin_x = f.origin_x + q[0] - place[0];
+  out.origin_z = f.origin_z + q[2] - place[2];
+  return out;
+}
+
 FeatureStats window_feature_stats(const SequenceSet& set, const VaeConfig& config) {
   FeatureStatsAccumulator acc;
   std::vector<float> window;
@@ -236,12 +255,14 @@ struct RunState {
   int epoch = 0;  // finished epochs
 };
 
-// An epoch's batches: sequence index, mirrored, start, length.
+// An epoch's batches: sequence index, mirrored, start, length, and where a moved window goes.
 struct Item {
   size_t sequence;
   bool mirrored;
   int64_t start;
   int length;
+  bool moved = false;
+  float yaw = 0, x = 0, z = 0;  // radians; metres in the window frame
 };
 
 std::vector<Item> epoch_items(const SequenceSet& data, const VaeConfig& c, int epoch) {
@@ -257,6 +278,15 @@ std::vector<Item> epoch_items(const SequenceSet& data, const VaeConfig& c, int e
     const int64_t rows = data.sequences[s].rows();
     it.length = static_cast<int>(std::min<int64_t>(rows, c.train.crop_frames));
     it.start = static_cast<int64_t>(rng.below(static_cast<uint64_t>(rows - it.length + 1)));
+    if (c.train.turn_probability > 0) {  // drawn only then: runs without keep their streams
+      it.moved = rng.uniform() < c.train.turn_probability;
+      constexpr float kTwoPi = 6.28318530718f;
+      it.yaw = kTwoPi * rng.uniform();
+      const float radius = c.train.turn_radius_m * std::sqrt(rng.uniform()),
+                  bearing = kTwoPi * rng.uniform();
+      it.x = radius * std::cos(bearing);
+      it.z = radius * std::sin(bearing);
+    }
     items.push_back(it);
   }
   return items;
@@ -348,7 +378,11 @@ VaeTrainResult train_vae(const VaeTrainOptions& o, const VaeTrainCallbacks& call
         seqs.push_back(&set[it.sequence]);
         starts.push_back(it.start);
         lengths.push_back(it.length);
-        frames.push_back(window_frame(set[train.leader[it.sequence]], it.start));
+        const WindowFrame frame = window_frame(set[train.leader[it.sequence]], it.start);
+        frames.push_back(it.moved
+                             ? placed_window_frame(frame, set[it.sequence].row(it.start).data(),
+                                                   it.yaw, it.x, it.z)
+                             : frame);
       }
       const VaeBatch batch = make_batch(seqs, starts, lengths, model.stats, &frames);
       const int64_t step = trainer.optimiser().step_count();

@@ -49,6 +49,14 @@ struct VaeTrainConfig {
                               // the decoder learns to read the latent before noise can hide it
   float ema = 0.f;             // the model file keeps an EMA of the weights with this decay per
                               // step (0: the last step's weights; JSON: optional, default 0)
+  // Placement augmentation (JSON: optional, default 0: never): with this probability a training
+  // window is moved, rigidly, to a random place: turned about its own first pelvis by a uniform
+  // yaw, that pelvis put at a uniform point within turn_radius_m of the first person's start.
+  // Every one-person clip faces +Z at the origin, so without it the VAE learns its poses (a bow,
+  // a wave) there only, and a later person of a group, who stands anywhere facing anywhere,
+  // comes back with half the bow (models/umf-small/README.md).
+  float turn_probability = 0.f;
+  float turn_radius_m = 0.f;  // metres
   uint64_t seed = 1;
   bool operator==(const VaeTrainConfig&) const = default;
 };

@@ -55,6 +55,11 @@ struct WindowFrame {
 };
 // The frame of `leader`'s pose at `row` (raw, unnormalised features).
 WindowFrame window_frame(const FeatureMatrix& leader, int64_t row);
+// The window frame `frame` followed by a move of the window (train.turn_probability): turned by
+// `yaw` (radians, about +Y) about its pelvis at `first_row` (a raw feature row), that pelvis put
+// at (x, z) (metres, in the window frame).
+WindowFrame placed_window_frame(const WindowFrame& frame, const float* first_row, float yaw,
+                                float x, float z);
 // Raw feature rows (n, 262) into the window frame and back.
 void to_window_frame(float* rows, int64_t n, const WindowFrame& frame);
 void from_window_frame(float* rows, int64_t n, const WindowFrame& frame);
