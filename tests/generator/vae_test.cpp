@@ -518,6 +518,21 @@ void build_small_corpus(const std::filesystem::path& dir, int clips, uint64_t se
   corpus::corpus_build(corpus);
 }
 
+// Trains o into dir / "straight" in one go and into dir / "chunked" one epoch, then resumed, and
+// expects the same model file to the bit.
+void expect_resumed_run_equals_straight(VaeTrainOptions o, const std::filesystem::path& dir) {
+  o.out = dir / "straight";
+  EXPECT_TRUE(train_vae(o).complete);
+  o.out = dir / "chunked";
+  o.max_minutes = 1e-9;  // stop after the first epoch
+  EXPECT_EQ(train_vae(o).epochs_done, 1);
+  o.resume = true;
+  o.max_minutes = 0;
+  EXPECT_TRUE(train_vae(o).complete);
+  EXPECT_EQ(test::slurp(dir / "chunked" / "vae.safetensors"),
+            test::slurp(dir / "straight" / "vae.safetensors"));
+}
+
 TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
   const auto dir = test::scratch_dir();
   build_small_corpus(dir, 10, 3);
@@ -626,16 +641,7 @@ TEST(VaeTest, TrainingWithAnEmaSavesTheAverageAndResumesExactly) {
   o.config.train.epochs = 2;
   o.config.train.ema = 0.9f;
   o.eval_sequences = 0;
-  o.out = dir / "straight";
-  EXPECT_TRUE(train_vae(o).complete);
-  o.out = dir / "chunked";
-  o.max_minutes = 1e-9;
-  EXPECT_EQ(train_vae(o).epochs_done, 1);
-  o.resume = true;
-  o.max_minutes = 0;
-  EXPECT_TRUE(train_vae(o).complete);
-  EXPECT_EQ(test::slurp(dir / "chunked" / "vae.safetensors"),
-            test::slurp(dir / "straight" / "vae.safetensors"));
+  expect_resumed_run_equals_straight(o, dir);
 
   const VaeModel model = load_vae_model(dir / "straight" / "vae.safetensors");
   EXPECT_EQ(model.config.train.ema, 0.9f);
@@ -656,18 +662,9 @@ TEST(VaeTest, MovedWindowsTrainOtherWeightsAndResumeExactly) {
   EXPECT_TRUE(train_vae(o).complete);
   o.config.train.turn_probability = 1.f;
   o.config.train.turn_radius_m = 2.f;
-  o.out = dir / "straight";
-  EXPECT_TRUE(train_vae(o).complete);
+  expect_resumed_run_equals_straight(o, dir);
   EXPECT_NE(test::slurp(dir / "straight" / "vae.safetensors"),
             test::slurp(dir / "plain" / "vae.safetensors"));
-  o.out = dir / "chunked";
-  o.max_minutes = 1e-9;
-  EXPECT_EQ(train_vae(o).epochs_done, 1);
-  o.resume = true;
-  o.max_minutes = 0;
-  EXPECT_TRUE(train_vae(o).complete);
-  EXPECT_EQ(test::slurp(dir / "chunked" / "vae.safetensors"),
-            test::slurp(dir / "straight" / "vae.safetensors"));
   EXPECT_EQ(load_vae_model(dir / "straight" / "vae.safetensors").config.train.turn_probability,
             1.f);
 }
