@@ -518,6 +518,16 @@ void build_small_corpus(const std::filesystem::path& dir, int clips, uint64_t se
   corpus::corpus_build(corpus);
 }
 
+// Two epochs of tiny_config() on `corpus`, no validation.
+VaeTrainOptions two_epochs_of_a_tiny_vae(const std::filesystem::path& corpus) {
+  VaeTrainOptions o;
+  o.data = corpus;
+  o.config = tiny_config();
+  o.config.train.epochs = 2;
+  o.eval_sequences = 0;
+  return o;
+}
+
 // Trains o into dir / "straight" in one go and into dir / "chunked" one epoch, then resumed, and
 // expects the same model file to the bit.
 void expect_resumed_run_equals_straight(VaeTrainOptions o, const std::filesystem::path& dir) {
@@ -537,32 +547,16 @@ TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
   const auto dir = test::scratch_dir();
   build_small_corpus(dir, 10, 3);
 
-  VaeTrainOptions o;
-  o.data = dir / "corpus";
-  o.config = tiny_config();
-  o.config.train.epochs = 2;
-  o.eval_sequences = 0;
-  o.out = dir / "straight";
-  const VaeTrainResult straight = train_vae(o);
-  EXPECT_TRUE(straight.complete);
-
-  o.out = dir / "chunked";
-  o.max_minutes = 1e-9;  // stop after the first epoch
-  const VaeTrainResult first = train_vae(o);
-  EXPECT_EQ(first.epochs_done, 1);
-  EXPECT_FALSE(first.complete);
+  VaeTrainOptions o = two_epochs_of_a_tiny_vae(dir / "corpus");
+  expect_resumed_run_equals_straight(o, dir);
+  o.out = dir / "chunked";  // its checkpoint is there: a fresh run into it is refused
   EXPECT_NE(error_of([&] { train_vae(o); }).find("use --resume"), std::string::npos);
-  o.resume = true;
-  o.max_minutes = 0;
-  const VaeTrainResult second = train_vae(o);
-  EXPECT_TRUE(second.complete);
-  EXPECT_EQ(test::slurp(dir / "chunked" / "vae.safetensors"),
-            test::slurp(dir / "straight" / "vae.safetensors"));
   const auto lines = [](const std::string& text) { return std::count(text.begin(), text.end(), '\n'); };
   EXPECT_EQ(lines(test::slurp(dir / "chunked" / "log.jsonl")), 2);
   EXPECT_EQ(lines(test::slurp(dir / "straight" / "log.jsonl")), 2);
 
   // resuming with other settings is refused
+  o.resume = true;
   o.config.width = 64;
   EXPECT_NE(error_of([&] { train_vae(o); }).find("resume with the same config"),
             std::string::npos);
@@ -590,11 +584,7 @@ TEST(VaeTest, FineTuningStartsFromTheModelGiven) {
   build_small_corpus(dir / "a", 6, 5);
   build_small_corpus(dir / "b", 6, 6);
 
-  VaeTrainOptions o;
-  o.data = dir / "a" / "corpus";
-  o.config = tiny_config();
-  o.config.train.epochs = 2;
-  o.eval_sequences = 0;
+  VaeTrainOptions o = two_epochs_of_a_tiny_vae(dir / "a" / "corpus");
   o.out = dir / "base";
   ASSERT_TRUE(train_vae(o).complete);
   const VaeModel base = load_vae_model(dir / "base" / "vae.safetensors");
@@ -635,12 +625,8 @@ TEST(VaeTest, TrainingWithAnEmaSavesTheAverageAndResumesExactly) {
   const auto dir = test::scratch_dir();
   build_small_corpus(dir, 6, 4);
 
-  VaeTrainOptions o;
-  o.data = dir / "corpus";
-  o.config = tiny_config();
-  o.config.train.epochs = 2;
+  VaeTrainOptions o = two_epochs_of_a_tiny_vae(dir / "corpus");
   o.config.train.ema = 0.9f;
-  o.eval_sequences = 0;
   expect_resumed_run_equals_straight(o, dir);
 
   const VaeModel model = load_vae_model(dir / "straight" / "vae.safetensors");
@@ -653,11 +639,7 @@ TEST(VaeTest, MovedWindowsTrainOtherWeightsAndResumeExactly) {
   const auto dir = test::scratch_dir();
   build_small_corpus(dir, 6, 4);
 
-  VaeTrainOptions o;
-  o.data = dir / "corpus";
-  o.config = tiny_config();
-  o.config.train.epochs = 2;
-  o.eval_sequences = 0;
+  VaeTrainOptions o = two_epochs_of_a_tiny_vae(dir / "corpus");
   o.out = dir / "plain";
   EXPECT_TRUE(train_vae(o).complete);
   o.config.train.turn_probability = 1.f;
