@@ -52,9 +52,10 @@ struct VaeTrainConfig {
   // Placement augmentation (JSON: optional, default 0: never): with this probability a training
   // window is moved, rigidly, to a random place: turned about its own first pelvis by a uniform
   // yaw, that pelvis put at a uniform point within turn_radius_m of the first person's start.
-  // Every one-person clip faces +Z at the origin, so without it the VAE learns its poses (a bow,
-  // a wave) there only, and a later person of a group, who stands anywhere facing anywhere,
-  // comes back with half the bow (models/umf-small/README.md).
+  // Every one-person clip faces +Z at the origin, so without it the VAE sees its poses (a bow,
+  // a wave) there only, while a later person of a group stands anywhere facing anywhere (on the
+  // bundled VAE, 0.5 and 3 m gained nothing in 40 epochs: docs/BENCHMARKS.md "The VAE's later
+  // persons").
   float turn_probability = 0.f;
   float turn_radius_m = 0.f;  // metres
   uint64_t seed = 1;

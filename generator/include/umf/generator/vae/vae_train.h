@@ -6,7 +6,8 @@
 //
 // An epoch visits every training sequence once in a random order, in batches of
 // config.train.batch; each sequence is used mirrored with probability 1/2 and cropped to a
-// random window of at most crop_frames rows. A step: forward (dropout on, latent sampled), loss
+// random window of at most crop_frames rows (and, with train.turn_probability, moved to a random
+// place: placed_window_frame). A step: forward (dropout on, latent sampled), loss
 // (vae_loss.h), backward, global gradient clipping, AdamW at the cosine-decayed learning rate.
 //
 // Determinism and resuming: epoch e's order, mirrors and crops come from an Rng seeded by
