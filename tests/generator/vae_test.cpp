@@ -529,13 +529,16 @@ VaeTrainOptions two_epochs_of_a_tiny_vae(const std::filesystem::path& corpus) {
 }
 
 // Trains o into dir / "straight" in one go and into dir / "chunked" one epoch, then resumed, and
-// expects the same model file to the bit.
+// expects the same model file to the bit; a fresh run into the half-done folder is refused.
 void expect_resumed_run_equals_straight(VaeTrainOptions o, const std::filesystem::path& dir) {
   o.out = dir / "straight";
   EXPECT_TRUE(train_vae(o).complete);
   o.out = dir / "chunked";
   o.max_minutes = 1e-9;  // stop after the first epoch
-  EXPECT_EQ(train_vae(o).epochs_done, 1);
+  const VaeTrainResult first = train_vae(o);
+  EXPECT_EQ(first.epochs_done, 1);
+  EXPECT_FALSE(first.complete);
+  EXPECT_NE(error_of([&] { train_vae(o); }).find("use --resume"), std::string::npos);
   o.resume = true;
   o.max_minutes = 0;
   EXPECT_TRUE(train_vae(o).complete);
@@ -549,8 +552,7 @@ TEST(VaeTest, ResumedTrainingEqualsAnUninterruptedRun) {
 
   VaeTrainOptions o = two_epochs_of_a_tiny_vae(dir / "corpus");
   expect_resumed_run_equals_straight(o, dir);
-  o.out = dir / "chunked";  // its checkpoint is there: a fresh run into it is refused
-  EXPECT_NE(error_of([&] { train_vae(o); }).find("use --resume"), std::string::npos);
+  o.out = dir / "chunked";
   const auto lines = [](const std::string& text) { return std::count(text.begin(), text.end(), '\n'); };
   EXPECT_EQ(lines(test::slurp(dir / "chunked" / "log.jsonl")), 2);
   EXPECT_EQ(lines(test::slurp(dir / "straight" / "log.jsonl")), 2);
