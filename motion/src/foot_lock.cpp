@@ -351,16 +351,17 @@ std::vector<double> lowest_joint_z(const Motion& m) {
 }
 
 // Lowers every joint of frame t by the mean of gap over the frames within `half` of t (the
-// clip's ends repeated), never by more than frame t's lowest joint stands above the rest height:
-// nothing goes under the floor.
+// clip's ends repeated), never by more than frame t's lowest joint stands above the rest height
+// plus kept[t] (a jump's flight, kept_flights): nothing goes under the floor.
 void lower_by_spread_gap(Motion& m, const std::vector<double>& lowest,
-                         const std::vector<double>& gap, int64_t half, double rest_m) {
+                         const std::vector<double>& gap, int64_t half, double rest_m,
+                         const std::vector<double>& kept) {
   const int64_t T = m.num_frames();
   for (int64_t t = 0; t < T; ++t) {
     double sum = 0.0;
     for (int64_t k = t - half; k <= t + half; ++k) sum += gap[std::clamp<int64_t>(k, 0, T - 1)];
-    const double drop =
-        std::min(sum / static_cast<double>(2 * half + 1), std::max(0.0, lowest[t] - rest_m));
+    const double drop = std::min(sum / static_cast<double>(2 * half + 1),
+                                 std::max(0.0, lowest[t] - rest_m - kept[t]));
     for (int j = 0; j < kNumJoints; ++j) m.joint(t, j).z() -= static_cast<float>(drop);
   }
 }
@@ -374,34 +375,88 @@ constexpr double kAirborne_m = 0.01;
 constexpr int64_t kFlightSlackFrames = 2;
 constexpr double kGravity_mps2 = 9.81;
 
-void land_unballistic_flights(Motion& m, const FootLockOptions& o) {
+// The spells off the floor: [first, last] frames whose lowest joint is more than kAirborne_m
+// above the rest height, and the pelvis' rise over each from the lower of its take-off and
+// landing frames (the frames on the floor either side; the spell's ends at the clip's).
+struct Spell {
+  int64_t first, last;
+  double rise_m;
+};
+std::vector<Spell> airborne_spells(const Motion& m, const std::vector<double>& lowest,
+                                   double rest_m) {
   const int64_t T = m.num_frames();
-  const std::vector<double> lowest = lowest_joint_z(m);
-  std::vector<double> gap(T, 0.0);
-  const auto airborne = [&](int64_t t) { return lowest[t] > o.rest_toe_height_m + kAirborne_m; };
+  const auto airborne = [&](int64_t t) { return lowest[t] > rest_m + kAirborne_m; };
+  std::vector<Spell> spells;
   for (int64_t first = 0; first < T; ++first) {
     if (!airborne(first)) continue;
     int64_t last = first;
     while (last + 1 < T && airborne(last + 1)) ++last;
-    // take-off and landing: the frames on the floor either side (the spell's ends at the clip's)
     const int64_t before = std::max<int64_t>(0, first - 1), after = std::min(T - 1, last + 1);
     double top = m.joint_d(first, kPelvis).z();
     for (int64_t t = first; t <= last; ++t) top = std::max(top, m.joint_d(t, kPelvis).z());
-    const double rise = std::max(
-        0.0, top - std::min(m.joint_d(before, kPelvis).z(), m.joint_d(after, kPelvis).z()));
-    const double fall_s = 2.0 * std::sqrt(2.0 * rise / kGravity_mps2);
-    if ((last - first + 1) / m.fps > fall_s + kFlightSlackFrames / m.fps)
-      for (int64_t t = first; t <= last; ++t) gap[t] = lowest[t] - o.rest_toe_height_m;
+    spells.push_back({first, last,
+                      std::max(0.0, top - std::min(m.joint_d(before, kPelvis).z(),
+                                                   m.joint_d(after, kPelvis).z()))});
     first = last;
   }
-  lower_by_spread_gap(m, lowest, gap, kFlightSlackFrames, o.rest_toe_height_m);
+  return spells;
+}
+
+// A decoder's jump can come out slowed down: the body pushes off from a crouch (the pelvis
+// rises kJumpRise_m or more) and then floats for longer than any fall takes, which the landings
+// below would bring down whole. What stays is the flight a throw up to the spell's highest
+// clearance c makes: about the frame of that apex, for |dt| < sqrt(2 c / g), the lowest joint
+// keeps c - g dt^2 / 2 above the rest height (kept[t]; 0 elsewhere, and never more than the
+// frame had). A spell whose apex is under kJumpClearance_m, or whose pelvis barely rose (a
+// float, a standing person's drift), keeps nothing: at 5 cm a decoded squat's stand-up, off
+// the floor by 5-6 cm, kept a 3-frame hop (1 seed of 6); the bundled model's jumps clear 9-18.
+constexpr double kJumpRise_m = 0.10;
+constexpr double kJumpClearance_m = 0.08;
+constexpr double kApexBand_m = 0.005;
+std::vector<double> kept_flights(const Motion& m, const FootLockOptions& o) {
+  const std::vector<double> lowest = lowest_joint_z(m);
+  std::vector<double> kept(lowest.size(), 0.0);
+  for (const Spell& s : airborne_spells(m, lowest, o.rest_toe_height_m)) {
+    double top = lowest[s.first];
+    for (int64_t t = s.first; t <= s.last; ++t) top = std::max(top, lowest[t]);
+    // the apex: the middle of the frames within kApexBand_m of the top (a decoded plateau)
+    int64_t from = s.last, to = s.first;
+    for (int64_t t = s.first; t <= s.last; ++t)
+      if (lowest[t] >= top - kApexBand_m) from = std::min(from, t), to = std::max(to, t);
+    const double apex = 0.5 * static_cast<double>(from + to);
+    const double c = top - o.rest_toe_height_m;
+    // the push-off: the pelvis' rise over the spell (Spell::rise_m), or to the apex from its
+    // lowest in the spell before it (a decoded crouch can itself stand off the floor)
+    double crouch = m.joint_d(std::max<int64_t>(0, s.first - 1), kPelvis).z();
+    for (int64_t t = s.first; t <= from; ++t) crouch = std::min(crouch, m.joint_d(t, kPelvis).z());
+    double peak = crouch;
+    for (int64_t t = from; t <= to; ++t) peak = std::max(peak, m.joint_d(t, kPelvis).z());
+    if (c < kJumpClearance_m || std::max(peak - crouch, s.rise_m) < kJumpRise_m) continue;
+    for (int64_t t = s.first; t <= s.last; ++t) {
+      const double dt = (t - apex) / m.fps;
+      kept[t] = std::clamp(c - 0.5 * kGravity_mps2 * dt * dt, 0.0, lowest[t] - o.rest_toe_height_m);
+    }
+  }
+  return kept;
+}
+
+void land_unballistic_flights(Motion& m, const FootLockOptions& o,
+                              const std::vector<double>& kept) {
+  const std::vector<double> lowest = lowest_joint_z(m);
+  std::vector<double> gap(lowest.size(), 0.0);
+  for (const Spell& s : airborne_spells(m, lowest, o.rest_toe_height_m)) {
+    const double fall_s = 2.0 * std::sqrt(2.0 * s.rise_m / kGravity_mps2);
+    if ((s.last - s.first + 1) / m.fps > fall_s + kFlightSlackFrames / m.fps)
+      for (int64_t t = s.first; t <= s.last; ++t) gap[t] = lowest[t] - o.rest_toe_height_m;
+  }
+  lower_by_spread_gap(m, lowest, gap, kFlightSlackFrames, o.rest_toe_height_m, kept);
 }
 
 // The body brought down where no joint came near the floor for longer than a flight: d[t] =
 // the lowest joint's height above rest_toe_height_m, lowest over the frames within half of
 // max_flight_s of t, spread by a running mean over the same frames; every joint of frame t is
 // lowered by it. A jump's flight shorter than max_flight_s keeps its height.
-void land_long_flights(Motion& m, const FootLockOptions& o) {
+void land_long_flights(Motion& m, const FootLockOptions& o, const std::vector<double>& kept) {
   const int64_t T = m.num_frames();
   const int64_t half = std::max<int64_t>(1, std::llround(0.5 * o.max_flight_s * m.fps));
   const std::vector<double> lowest = lowest_joint_z(m);
@@ -412,7 +467,7 @@ void land_long_flights(Motion& m, const FootLockOptions& o) {
       low = std::min(low, lowest[k]);
     gap[t] = std::max(0.0, low - o.rest_toe_height_m);
   }
-  lower_by_spread_gap(m, lowest, gap, half, o.rest_toe_height_m);
+  lower_by_spread_gap(m, lowest, gap, half, o.rest_toe_height_m, kept);
 }
 
 // While both feet are in contact the body cannot travel: a decoded person gliding along the
@@ -484,8 +539,9 @@ void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOption
       !(options.swing_clearance_m == 0 || options.swing_clearance_m > options.rest_toe_height_m))
     fail("lock_feet", "rest_toe_height_m must be >= 0 and swing_clearance_m 0 or above it");
   if (options.max_flight_s > 0) {
-    land_long_flights(motion, options);
-    land_unballistic_flights(motion, options);
+    const std::vector<double> kept = kept_flights(motion, options);
+    land_long_flights(motion, options, kept);
+    land_unballistic_flights(motion, options, kept);
   }
   if (options.anchor_double_support) {
     std::array<std::vector<bool>, 2> gated;

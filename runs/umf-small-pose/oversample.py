@@ -5,6 +5,11 @@ with --groups, every clip with an in-place action, whatever its number of people
 a hug, a ring dance, ...).
 
   runs/umf-small-pose/oversample.py --corpus out/corpus --out BALANCED [--extra 4] [--groups]
+      [--focus wave,jump --focus-extra 14]
+
+With --focus, a clip with one of the named actions (a jump_forward counts as a jump) gets
+--focus-extra copies instead: the VAE's seventh round (models/umf-small/README.md) ran on
+waves and jumps fifteen times over, the two actions whose fast limbs it damped.
 
 The bundled VAE's fine-tuning ran on it (models/umf-small/README.md): in the corpus such clips
 are 80 of the 403 training clips, a wave 10, and a VAE trained on the corpus as it is learns the
@@ -39,12 +44,21 @@ def main():
     ap.add_argument("--extra", type=int, default=4, help="extra copies of each (default 4)")
     ap.add_argument("--groups", action="store_true",
                     help="also the clips of two or more people with an in-place action")
+    ap.add_argument("--focus", default="",
+                    help="comma-separated actions whose clips get --focus-extra copies")
+    ap.add_argument("--focus-extra", type=int, default=14,
+                    help="extra copies of a clip with a --focus action (default 14)")
     a = ap.parse_args()
+    focus = {n for n in a.focus.split(",") if n}
+    if "jump" in focus:
+        focus.add("jump_forward")
     corpus = os.path.abspath(a.corpus)
     if os.path.exists(a.out):
         sys.exit(f"{a.out}: exists already")
     if a.extra < 0:
         sys.exit(f"--extra {a.extra}: must be 0 or more")
+    if a.focus_extra < 0:
+        sys.exit(f"--focus-extra {a.focus_extra}: must be 0 or more")
     train = open(os.path.join(corpus, "train.txt")).read().split()
     tmp = a.out + ".tmp"
     os.makedirs(os.path.join(tmp, "motions"))
@@ -56,9 +70,11 @@ def main():
     extra = []
     for clip in train:
         people, actions = actions_of(os.path.join(corpus, "motions", clip + ".npz"))
-        if (people != 1 and not a.groups) or not any(n not in LOCOMOTION for n in actions):
+        focused = any(n in focus for n in actions)
+        if not focused and ((people != 1 and not a.groups) or
+                            not any(n not in LOCOMOTION for n in actions)):
             continue
-        for r in range(1, a.extra + 1):
+        for r in range(1, (a.focus_extra if focused else a.extra) + 1):
             copy = f"{clip}r{r}"
             os.symlink(os.path.join(corpus, "motions", clip + ".npz"),
                        os.path.join(tmp, "motions", copy + ".npz"))
@@ -72,9 +88,9 @@ def main():
                 open(os.path.join(tmp, split + ".txt"), "w") as dst:
             dst.write(src.read())
     os.rename(tmp, a.out)
-    print(f"{a.out}: {len(train)} training clips and {len(extra)} copies of "
-          f"{len(extra) // max(a.extra, 1)} clips with an in-place action"
-          f"{'' if a.groups else ' (one person)'}")
+    print(f"{a.out}: {len(train)} training clips and {len(extra)} copies of clips with an "
+          f"in-place action{'' if a.groups else ' (one person)'}"
+          f"{' or one of ' + ','.join(sorted(focus)) if focus else ''}")
 
 
 if __name__ == "__main__":

@@ -198,7 +198,7 @@ TEST(FlowModelTest, BundledModelMatchesItsConfigs) {
   const FlowModel f = load_flow_model(models / "umf-small/flows.safetensors");
   EXPECT_TRUE(
       same_flow_network(f.config, read_flow_config(models / "configs/flows/umf-small.json")));
-  EXPECT_EQ(f.config, read_flow_config(recipe / "sflow-context-2.json"));
+  EXPECT_EQ(f.config, read_flow_config(recipe / "flows-finetune-7.json"));
   EXPECT_EQ(f.trained, "pflow+sflow");
   EXPECT_EQ(f.vae_fingerprint, weights_fingerprint(v.store));
 }

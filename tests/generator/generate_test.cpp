@@ -560,12 +560,17 @@ TEST(GenerateTest, AnSFlowGainsTheContextAsAnInputFromItsStart) {
 // S-Flow's network is its own choice on a trained P-Flow: one without a Context Adapter (the
 // context the persons' mean) and with the context as an input trains on a P-Flow trained with
 // the adapter, keeps that P-Flow bit for bit, and generates; P-Flow's training settings are
-// still the file's.
+// still the file's, all but its length: a P-Flow run shortened on the command line (`umf
+// train pflow --epochs`) pairs with its config file as it is (once refused, with two equal
+// summaries in the error).
 TEST(GenerateTest, AnSFlowOfItsOwnNetworkTrainsOnATrainedPFlow) {
   const fs::path dir = test::scratch_dir();
   flow::FlowTrainOptions o = small_multi_person_setup(dir);
   o.out = dir / "pflow";
+  const int config_epochs = o.config.train.epochs;
+  o.config.train.epochs = config_epochs - 1;  // --epochs
   ASSERT_TRUE(flow::train_flow(o).complete);
+  o.config.train.epochs = config_epochs;
   o.stage = flow::FlowStage::kResponse;
   o.prior_flows = dir / "pflow" / "flows.safetensors";
   o.out = dir / "sflow";
@@ -589,7 +594,7 @@ TEST(GenerateTest, AnSFlowOfItsOwnNetworkTrainsOnATrainedPFlow) {
   EXPECT_EQ(generate_scene(vae, both, vocab, g).num_people(), 3);
   o.config.train.lr *= 2;
   o.out = dir / "other_lr";
-  EXPECT_NE(test::error_of([&] { flow::train_flow(o); }).find("not the config given"),
+  EXPECT_NE(test::error_of([&] { flow::train_flow(o); }).find("other settings than the config"),
             std::string::npos);
 }
 

@@ -339,6 +339,50 @@ TEST(FootLockTest, AHoverLongerThanAFlightIsLandedAndAHopIsNot) {
   EXPECT_EQ(hop.p_W, hop_before.p_W);
 }
 
+// A jump slowed down, as a decoder can make one: a crouch (the pelvis 0.25 m down over frames
+// 10-19), then the whole body 0.10 m up for 24 frames (0.8 s, where a fall from 0.10 m takes
+// 0.29 s). The landings bring the float down but keep the flight of a throw to its apex: about
+// 0.29 s in the air with the lowest joint 0.10 m up at the top, in the spell's middle.
+TEST(FootLockTest, AJumpSlowedDownKeepsAFlightToItsApex) {
+  const int64_t T = 60;
+  FootLockOptions o;
+  o.max_flight_s = 0.5;
+  Motion jump = gliding(T, 0.0);  // the toe bases at z = 0
+  for (int64_t t = 10; t < 20; ++t) jump.joint(t, kPelvis).z() -= 0.25f * (t - 9) / 10.f;
+  for (int64_t t = 20; t < 44; ++t)
+    for (int j = 0; j < kNumJoints; ++j) jump.joint(t, j).z() += 0.10f;
+  lock_feet(jump, contacts(T, {}), o);
+  const auto lowest = [&](int64_t t) {
+    float z = jump.joint(t, 0).z();
+    for (int j = 1; j < kNumJoints; ++j) z = std::min(z, jump.joint(t, j).z());
+    return z;
+  };
+  int airborne = 0;
+  float top = 0;
+  int64_t top_frame = -1;
+  for (int64_t t = 0; t < T; ++t) {
+    EXPECT_GE(lowest(t), -1e-6f) << t;
+    if (lowest(t) > 0.01f) ++airborne;
+    if (lowest(t) > top) top = lowest(t), top_frame = t;
+  }
+  EXPECT_NEAR(top, 0.10f, 0.005f);
+  EXPECT_NEAR(static_cast<double>(top_frame), 31.5, 1.0);  // the middle of frames 20-43
+  // 2 sqrt(2 (0.10 - 0.01) / g) = 0.27 s: 8 frames above 1 cm, and the long-flight landing's
+  // running mean leaves 2 frames at each edge a few centimetres up (a short hop, as before)
+  EXPECT_GE(airborne, 7 + 4);
+  EXPECT_LE(airborne, 10 + 4);
+  for (int64_t t : {23, 24, 25, 26, 37, 38, 39, 40}) EXPECT_LT(lowest(t), 0.002f) << t;
+  // without the crouch it is a float (the pelvis rising 8 cm with the rest): its middle comes
+  // down whole
+  Motion float_up = gliding(T, 0.0);
+  for (int64_t t = 20; t < 44; ++t)
+    for (int j = 0; j < kNumJoints; ++j) float_up.joint(t, j).z() += 0.08f;
+  lock_feet(float_up, contacts(T, {}), o);
+  for (int64_t t = 23; t <= 40; ++t)
+    for (int j = 0; j < kNumJoints; ++j)
+      EXPECT_NEAR(float_up.joint(t, j).z(), gliding(1, 0.0).joint(0, j).z(), 1e-6) << t;
+}
+
 // The deep-knee pose standing still, then from frame 20 its left foot moving forward along the
 // floor (toe base at clean_up's 2 cm rest height) by `step` metres a frame to the clip's end.
 Motion foot_moving_at_the_end(double step) {

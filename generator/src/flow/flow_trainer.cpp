@@ -238,13 +238,17 @@ FlowModel starting_model(const FlowTrainOptions& o, const vae::VaeModel& vae, in
     fail(where, "was trained on the latents of another VAE than " + o.vae.string());
   FlowConfig kept = m.config;  // S-Flow's own epochs, paths, input and adapter are this run's
   kept.train.response_epochs = o.config.train.response_epochs;
+  // and how long P-Flow trained (`umf train pflow --epochs`) is no setting S-Flow shares: a
+  // P-Flow run shortened on the command line pairs with its config file as it is
+  kept.train.epochs = o.config.train.epochs;
   copy_response_paths(kept, o.config);
   kept.context_input = o.config.context_input;
   kept.context_adapter = o.config.context_adapter;
   kept.adapter = o.config.adapter;
   if (!(kept == o.config))
-    fail(where, "holds the flows " + flow_config_summary(m.config) + ", not the config given (" +
-                    flow_config_summary(o.config) + ")");
+    fail(where, "holds the flows " + flow_config_summary(m.config) +
+                    " with other settings than the config given (" + flow_config_summary(o.config) +
+                    "): train S-Flow with P-Flow's config (its S-Flow keys and epochs aside)");
   if (m.word_dim != word_dim)
     fail(where, "was trained on " + std::to_string(m.word_dim) + "-d word vectors, the vocabulary has " +
                     std::to_string(word_dim));

@@ -88,7 +88,8 @@ struct DecodeOptions {
   // Then put the person on one rigid skeleton (motion_rigidify: the decoder's bones stretch by
   // centimetres from frame to frame, which a humanoid cannot follow) and clean the foot
   // contacts (foot_lock.h): a person hovering longer than kMaxFlight_s, or off the floor longer
-  // than its pelvis' rise would let it fall, is brought down to the floor; a toe base lower than
+  // than its pelvis' rise would let it fall, is brought down to the floor (a jump decoded slowed
+  // down keeps the flight a throw to its apex makes); a toe base lower than
   // 5 cm above kRestToeHeight_m and slower than 0.95 m/s or than its pelvis
   // (kContactToePelvisSpeed) is planted (a body gliding on both planted feet is first held
   // back) and held at one spot with its toe base at kRestToeHeight_m; between two contacts the

@@ -43,9 +43,9 @@
 //   the toe's height is at least rest + (swing_clearance_m - rest) min(1, k / L) with k the
 //   frames since lift-off (or to landing). A swing frame whose spot the straightened leg
 //   cannot reach yet (a runner's last frame before touch-down, the body still behind) stays at
-//   swing_clearance_m: the foot is still in the air. Before the first contact and after the last, where
-//   no swing reaches, a toe base that moves low and faster than 1 cm per frame (0.3 m/s) lifts
-//   off the same way (the first frame on the spot) up to the last such frame: a decoded foot
+//   swing_clearance_m: the foot is still in the air. Before the first contact and after the last,
+//   where no swing reaches, a toe base that moves low and faster than 1 cm per frame (0.3 m/s)
+//   lifts off the same way (the first frame on the spot) up to the last such frame: a decoded foot
 //   the leg could not hold to the clip's end steps off instead of sliding. Outside the
 //   contacts, a toe base moving faster than max_speed_mps is at least swing_clearance_m high. A
 //   foot that moves along the floor would scrape it: the toe base clears it whenever the foot
@@ -66,7 +66,12 @@
 //   the rest height) that lasts longer than a fall from the pelvis' rise h over it allows,
 //   2 sqrt(2 h / g) + 2 frames, is a hover, not a flight: its frames come down until their
 //   lowest joint is at the rest height (the drop spread over 2 frames each side, never below
-//   the floor). A real flight (a run's, a jump's) keeps its height.
+//   the floor). A real flight (a run's, a jump's) keeps its height. A jump the decoder slowed
+//   down (a spell in which the pelvis rose 10 cm or more, over the spell or from its lowest in
+//   the spell to the apex, and whose highest clearance c above the rest height is 8 cm or more:
+//   too long for either rule) keeps the flight a throw to that apex makes: for |dt| < sqrt(2 c / g)
+//   about the apex frame, both landings leave the lowest joint at least c - g dt^2 / 2 above the
+//   rest height; the rest of the spell comes down.
 #pragma once
 
 #include <array>
