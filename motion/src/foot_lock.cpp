@@ -413,8 +413,9 @@ std::vector<Spell> airborne_spells(const Motion& m, const std::vector<double>& l
 constexpr double kJumpRise_m = 0.10;
 constexpr double kJumpClearance_m = 0.08;
 constexpr double kApexBand_m = 0.005;
-std::vector<double> kept_flights(const Motion& m, const FootLockOptions& o) {
-  const std::vector<double> lowest = lowest_joint_z(m);
+// lowest: lowest_joint_z(m).
+std::vector<double> kept_flights(const Motion& m, const std::vector<double>& lowest,
+                                 const FootLockOptions& o) {
   std::vector<double> kept(lowest.size(), 0.0);
   for (const Spell& s : airborne_spells(m, lowest, o.rest_toe_height_m)) {
     double top = lowest[s.first];
@@ -455,11 +456,12 @@ void land_unballistic_flights(Motion& m, const FootLockOptions& o,
 // The body brought down where no joint came near the floor for longer than a flight: d[t] =
 // the lowest joint's height above rest_toe_height_m, lowest over the frames within half of
 // max_flight_s of t, spread by a running mean over the same frames; every joint of frame t is
-// lowered by it. A jump's flight shorter than max_flight_s keeps its height.
-void land_long_flights(Motion& m, const FootLockOptions& o, const std::vector<double>& kept) {
+// lowered by it. A jump's flight shorter than max_flight_s keeps its height. lowest:
+// lowest_joint_z(m).
+void land_long_flights(Motion& m, const std::vector<double>& lowest, const FootLockOptions& o,
+                       const std::vector<double>& kept) {
   const int64_t T = m.num_frames();
   const int64_t half = std::max<int64_t>(1, std::llround(0.5 * o.max_flight_s * m.fps));
-  const std::vector<double> lowest = lowest_joint_z(m);
   std::vector<double> gap(T, 0.0);
   for (int64_t t = 0; t < T; ++t) {
     double low = lowest[t];
@@ -539,8 +541,10 @@ void lock_feet(Motion& motion, const FootContacts& contact, const FootLockOption
       !(options.swing_clearance_m == 0 || options.swing_clearance_m > options.rest_toe_height_m))
     fail("lock_feet", "rest_toe_height_m must be >= 0 and swing_clearance_m 0 or above it");
   if (options.max_flight_s > 0) {
-    const std::vector<double> kept = kept_flights(motion, options);
-    land_long_flights(motion, options, kept);
+    // both from the motion as it came: the landings below move it
+    const std::vector<double> lowest = lowest_joint_z(motion);
+    const std::vector<double> kept = kept_flights(motion, lowest, options);
+    land_long_flights(motion, lowest, options, kept);
     land_unballistic_flights(motion, options, kept);
   }
   if (options.anchor_double_support) {
