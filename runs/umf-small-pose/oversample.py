@@ -5,11 +5,13 @@ with --groups, every clip with an in-place action, whatever its number of people
 a hug, a ring dance, ...).
 
   runs/umf-small-pose/oversample.py --corpus out/corpus --out BALANCED [--extra 4] [--groups]
-      [--focus wave,jump --focus-extra 14]
+      [--focus wave,jump --focus-extra 14] [--only]
 
 With --focus, a clip with one of the named actions (a jump_forward counts as a jump) gets
 --focus-extra copies instead: the VAE's seventh round (models/umf-small/README.md) ran on
-waves and jumps fifteen times over, the two actions whose fast limbs it damped.
+waves and jumps fifteen times over, the two actions whose fast limbs it damped. With --only,
+the training split holds the clips with a --focus action alone, once each: the ninth round's
+first half (models/umf-small/README.md) learned the waves' and claps' swings on them.
 
 The bundled VAE's fine-tuning ran on it (models/umf-small/README.md): in the corpus such clips
 are 80 of the 403 training clips, a wave 10, and a VAE trained on the corpus as it is learns the
@@ -48,6 +50,8 @@ def main():
                     help="comma-separated actions whose clips get --focus-extra copies")
     ap.add_argument("--focus-extra", type=int, default=14,
                     help="extra copies of a clip with a --focus action (default 14)")
+    ap.add_argument("--only", action="store_true",
+                    help="the training split: the clips with a --focus action alone, once each")
     a = ap.parse_args()
     focus = {n for n in a.focus.split(",") if n}
     if "jump" in focus:
@@ -59,6 +63,8 @@ def main():
         sys.exit(f"--extra {a.extra}: must be 0 or more")
     if a.focus_extra < 0:
         sys.exit(f"--focus-extra {a.focus_extra}: must be 0 or more")
+    if a.only and not focus:
+        sys.exit("--only: needs --focus")
     train = open(os.path.join(corpus, "train.txt")).read().split()
     tmp = a.out + ".tmp"
     os.makedirs(os.path.join(tmp, "motions"))
@@ -68,9 +74,14 @@ def main():
     for name in sorted(os.listdir(os.path.join(corpus, "texts"))):
         os.symlink(os.path.join(corpus, "texts", name), os.path.join(tmp, "texts", name))
     extra = []
+    kept = []
     for clip in train:
         people, actions = actions_of(os.path.join(corpus, "motions", clip + ".npz"))
         focused = any(n in focus for n in actions)
+        if a.only:
+            if focused:
+                kept.append(clip)
+            continue
         if not focused and ((people != 1 and not a.groups) or
                             not any(n not in LOCOMOTION for n in actions)):
             continue
@@ -82,12 +93,15 @@ def main():
                        os.path.join(tmp, "texts", copy + ".txt"))
             extra.append(copy)
     with open(os.path.join(tmp, "train.txt"), "w") as f:
-        f.write("".join(c + "\n" for c in train + extra))
+        f.write("".join(c + "\n" for c in (kept if a.only else train + extra)))
     for split in ("val", "test"):
         with open(os.path.join(corpus, split + ".txt")) as src, \
                 open(os.path.join(tmp, split + ".txt"), "w") as dst:
             dst.write(src.read())
     os.rename(tmp, a.out)
+    if a.only:
+        print(f"{a.out}: the {len(kept)} training clips with one of {','.join(sorted(focus))}")
+        return
     print(f"{a.out}: {len(train)} training clips and {len(extra)} copies of clips with an "
           f"in-place action{'' if a.groups else ' (one person)'}"
           f"{' or one of ' + ','.join(sorted(focus)) if focus else ''}")

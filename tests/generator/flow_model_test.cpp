@@ -194,7 +194,7 @@ TEST(FlowModelTest, BundledModelMatchesItsConfigs) {
   const vae::VaeModel v = vae::load_vae_model(models / "umf-small/vae.safetensors");
   EXPECT_TRUE(
       vae::same_vae_network(v.config, vae::read_vae_config(models / "configs/umf-small.json")));
-  EXPECT_EQ(v.config, vae::read_vae_config(recipe / "vae-finetune-3.json"));
+  EXPECT_EQ(v.config, vae::read_vae_config(recipe / "vae-finetune-9.json"));
   const FlowModel f = load_flow_model(models / "umf-small/flows.safetensors");
   EXPECT_TRUE(
       same_flow_network(f.config, read_flow_config(models / "configs/flows/umf-small.json")));
