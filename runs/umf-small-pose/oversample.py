@@ -10,8 +10,8 @@ a hug, a ring dance, ...).
 With --focus, a clip with one of the named actions (a jump_forward counts as a jump) gets
 --focus-extra copies instead: the VAE's seventh round (models/umf-small/README.md) ran on
 waves and jumps fifteen times over, the two actions whose fast limbs it damped. With --only,
-the training split holds the clips with a --focus action alone, once each: the ninth round's
-first half (models/umf-small/README.md) learned the waves' and claps' swings on them.
+the training split holds the clips with a --focus action alone, once each: the VAE's eighth
+round (models/umf-small/README.md) learned the waves' and claps' swings on them.
 
 The bundled VAE's fine-tuning ran on it (models/umf-small/README.md): in the corpus such clips
 are 80 of the 403 training clips, a wave 10, and a VAE trained on the corpus as it is learns the
